@@ -1,0 +1,55 @@
+cmake_minimum_required(VERSION 3.25)
+# C is needed for the C sources idlc generates (DESIGN §6).
+project(iac VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+option(IAC_WERROR "Treat warnings as errors" ON)
+set(IAC_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+option(IAC_BENCHMARKS "Build the Google Benchmark programs" ON)
+
+find_package(Threads REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Protobuf REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(spdlog REQUIRED)
+find_package(GTest REQUIRED)
+
+# Warnings apply to our own targets only (generated code is compiled apart).
+add_library(iac_warnings INTERFACE)
+target_compile_options(iac_warnings INTERFACE
+  -Wall -Wextra -Wpedantic -Wconversion -Wsign-conversion -Wshadow
+  $<$<BOOL:${IAC_WERROR}>:-Werror>)
+if(IAC_SANITIZE)
+  add_compile_options(-fsanitize=${IAC_SANITIZE} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${IAC_SANITIZE})
+endif()
+if(CMAKE_BUILD_TYPE MATCHES "Rel")
+  add_compile_options(-O2 -march=x86-64-v2)
+endif()
+
+include(CTest)
+include(GoogleTest)
+
+# iac_test(NAME SOURCES... LIBS...): one GoogleTest program under ctest.
+function(iac_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} iac_warnings GTest::gtest GTest::gmock GTest::gtest_main)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "IAC_SOURCE_DIR=${PROJECT_SOURCE_DIR}")
+endfunction()
+
+include_directories(${PROJECT_SOURCE_DIR} ${PROJECT_BINARY_DIR})
+
+add_subdirectory(common)
+add_subdirectory(services)
+add_subdirectory(tests)

@@ -1,0 +1,4 @@
+add_subdirectory(iac)
+add_subdirectory(worlds)
+add_subdirectory(config)
+add_subdirectory(runner)

@@ -1,0 +1,187 @@
+#include "common/iac/learner.h"
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace iac {
+
+Learner::Learner(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
+                 const ProgressParams& progress)
+    : spec_(spec),
+      region_params_(regions),
+      experts_(expert, spec),
+      assessor_(progress) {
+  spec_.Validate();
+  if (regions.split_threshold < 2) {
+    throw std::invalid_argument("regions.split_threshold must be at least 2");
+  }
+  if (regions.min_child_size < 1 || 2 * regions.min_child_size > regions.split_threshold + 1) {
+    throw std::invalid_argument(
+        "regions.min_child_size must be in [1, (split_threshold + 1) / 2]");
+  }
+  if (expert.k < 1) throw std::invalid_argument("expert.k must be at least 1");
+  regions_.emplace_back();
+  regions_[0].block = ExemplarBlock(spec_.sm_dim(), spec_.sensor_dim());
+  regions_[0].expert = experts_.Make();
+  regions_[0].outcome_sum.assign(spec_.sensor_dim(), 0.0);
+  if (expert.monolithic) {
+    global_ = std::make_unique<Region>();
+    global_->block = ExemplarBlock(spec_.sm_dim(), spec_.sensor_dim());
+    global_->expert = experts_.Make();
+  }
+  prediction_.resize(spec_.sensor_dim());
+  RefreshValue(0);
+}
+
+Learner::~Learner() = default;
+
+void Learner::CheckSm(std::span<const float> sm) const {
+  if (sm.size() != spec_.sm_dim()) {
+    throw std::invalid_argument("SM(t) has " + std::to_string(sm.size()) + " values, world '" +
+                                spec_.name + "' declares " + std::to_string(spec_.sm_dim()));
+  }
+  spec_.CheckAction(sm.first(spec_.motor_dim()));
+  spec_.CheckSensors(sm.subspan(spec_.motor_dim()));
+}
+
+void Learner::Predict(std::span<const float> sm, std::span<float> out) const {
+  CheckSm(sm);
+  if (out.size() != spec_.sensor_dim()) {
+    throw std::invalid_argument("prediction buffer has " + std::to_string(out.size()) +
+                                " values, world declares " + std::to_string(spec_.sensor_dim()) +
+                                " sensors");
+  }
+  PredictUnchecked(partition_.Locate(sm), sm, out);
+}
+
+void Learner::PredictUnchecked(RegionId id, std::span<const float> sm,
+                               std::span<float> out) const {
+  if (global_) {
+    global_->expert->Predict(global_->block, sm, out);
+  } else {
+    const Region& r = regions_[id];
+    r.expert->Predict(r.block, sm, out);
+  }
+}
+
+LearnResult Learner::Learn(std::span<const float> sm, std::span<const float> s_next,
+                           std::uint64_t step) {
+  CheckSm(sm);
+  if (s_next.size() != spec_.sensor_dim()) {
+    throw std::invalid_argument("S(t+1) has " + std::to_string(s_next.size()) +
+                                " values, world '" + spec_.name + "' declares " +
+                                std::to_string(spec_.sensor_dim()) + " sensors");
+  }
+  spec_.CheckSensors(s_next);
+
+  LearnResult result;
+  result.region = partition_.Locate(sm);
+  PredictUnchecked(result.region, sm, prediction_);
+  double e = 0.0;
+  for (std::size_t k = 0; k < s_next.size(); ++k) {
+    const double d = static_cast<double>(s_next[k]) - prediction_[k];
+    e += d * d;
+  }
+  result.error = e;
+  const ErrorWindow& list = assessor_.Record(result.region, e);
+  result.progress = list.progress();
+  result.mean_error = list.mean_error();
+
+  Region& r = regions_[result.region];
+  r.block.Append(sm, s_next);
+  for (std::size_t k = 0; k < s_next.size(); ++k) r.outcome_sum[k] += s_next[k];
+  r.expert->Learn(r.block);
+  if (global_) {
+    global_->block.Append(sm, s_next);
+    global_->expert->Learn(global_->block);
+  }
+  ++exemplar_count_;
+  RefreshValue(result.region);
+  if (r.block.size() > region_params_.split_threshold && r.block.size() >= r.retry_at) {
+    result.split = MaybeSplit(result.region, step);
+  }
+  return result;
+}
+
+std::optional<SplitEvent> Learner::MaybeSplit(RegionId id, std::uint64_t step) {
+  const CutChoice cut = FindBestCut(regions_[id].block, region_params_.min_child_size, scratch_);
+  if (!cut.found) {
+    // Every SM value is equal on every dimension (or min_child_size cannot
+    // be met): try again once the region has doubled, not at every exemplar.
+    regions_[id].retry_at = 2 * regions_[id].block.size();
+    return std::nullopt;
+  }
+  SplitEvent ev;
+  ev.step = step;
+  ev.parent = id;
+  ev.left = static_cast<RegionId>(regions_.size());
+  ev.right = ev.left + 1;
+  ev.dim = cut.dim;
+  ev.cut = cut.cut;
+  ev.left_count = static_cast<std::uint32_t>(cut.left_count);
+  ev.right_count = static_cast<std::uint32_t>(regions_[id].block.size() - cut.left_count);
+
+  regions_.emplace_back();
+  regions_.emplace_back();
+  Region& parent = regions_[id];
+  Region& left = regions_[ev.left];
+  Region& right = regions_[ev.right];
+  left.block = ExemplarBlock(spec_.sm_dim(), spec_.sensor_dim());
+  right.block = ExemplarBlock(spec_.sm_dim(), spec_.sensor_dim());
+  left.outcome_sum.assign(spec_.sensor_dim(), 0.0);
+  right.outcome_sum.assign(spec_.sensor_dim(), 0.0);
+  left.block.Reserve(ev.left_count);
+  right.block.Reserve(ev.right_count);
+  for (std::size_t i = 0; i < parent.block.size(); ++i) {
+    const bool below = static_cast<double>(parent.block.sm(i)[cut.dim]) < cut.cut;
+    Region& child = below ? left : right;
+    child.block.AppendRow(parent.block, i);
+    const auto y = parent.block.outcome(i);
+    for (std::size_t k = 0; k < y.size(); ++k) child.outcome_sum[k] += y[k];
+  }
+  left.expert = experts_.Make();
+  right.expert = experts_.Make();
+  left.expert->Rebuild(left.block);
+  right.expert->Rebuild(right.block);
+  parent.block.Release();
+  parent.expert.reset();
+  std::vector<double>().swap(parent.outcome_sum);
+
+  partition_.Apply(ev);
+  assessor_.Split(ev);
+  RefreshValue(ev.left);
+  RefreshValue(ev.right);
+  return ev;
+}
+
+void Learner::RefreshValue(RegionId id) {
+  RegionValue& v = table_.Mutable(id);
+  const ErrorWindow& list = assessor_.at(id);
+  v.progress = list.progress();
+  v.mean_error = list.mean_error();
+  v.errors = list.count();
+  const Region& r = regions_[id];
+  v.mean_outcome.assign(spec_.sensor_dim(), 0.0f);
+  const std::size_t n = r.block.size();
+  if (n == 0) return;
+  for (std::size_t k = 0; k < v.mean_outcome.size(); ++k) {
+    v.mean_outcome[k] = static_cast<float>(r.outcome_sum[k] / static_cast<double>(n));
+  }
+}
+
+std::size_t Learner::MemoryBytes() const {
+  std::size_t bytes = partition_.MemoryBytes() + regions_.capacity() * sizeof(Region);
+  for (const Region& r : regions_) {
+    bytes += r.block.MemoryBytes();
+    if (r.expert) bytes += 32;
+  }
+  if (global_) bytes += global_->block.MemoryBytes();
+  const std::size_t list_bytes =
+      (assessor_.params().smoothing + assessor_.params().window + 1) * sizeof(double) + 96;
+  bytes += partition_.leaf_count() * list_bytes;
+  bytes += table_.size() * (sizeof(RegionValue) + spec_.sensor_dim() * sizeof(float));
+  return bytes;
+}
+
+}  // namespace iac

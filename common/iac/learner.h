@@ -1,0 +1,90 @@
+// The IAC learner (paper §4.3-4.5): the memory of exemplars split into
+// regions, one expert per region, and each region's learning progress. It
+// knows nothing of DDS: the in-process runner and the predictor service both
+// drive it.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <span>
+#include <vector>
+
+#include "common/iac/expert.h"
+#include "common/iac/partition.h"
+#include "common/iac/progress.h"
+#include "common/iac/split.h"
+
+namespace iac {
+
+// What learning one exemplar did.
+struct LearnResult {
+  RegionId region = 0;     // the region whose expert made the prediction
+  double error = 0.0;      // e_n(t+1) = ||S(t+1) − S̃(t+1)||², before learning
+  double progress = 0.0;   // the region's LP once the error is in its list
+  double mean_error = 0.0; // the region's ⟨e_n(t+1)⟩
+  std::optional<SplitEvent> split;  // set when the exemplar made the region split
+};
+
+class Learner {
+ public:
+  // Throws std::invalid_argument naming the field if the spec or a parameter
+  // is invalid.
+  Learner(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
+          const ProgressParams& progress);
+  ~Learner();
+  Learner(const Learner&) = delete;
+  Learner& operator=(const Learner&) = delete;
+
+  // Predicts S(t+1) for SM(t) with the expert of the region covering it.
+  // Throws std::invalid_argument on a wrong size or a non-finite value.
+  void Predict(std::span<const float> sm, std::span<float> out) const;
+
+  // Learns the exemplar (SM(t), S(t+1)) made at `step`: measures the error of
+  // the prediction made before learning, appends it to the region's error
+  // list, stores the exemplar, and splits the region if criterion C1 holds.
+  // Throws std::invalid_argument naming the channel for a wrong size, a NaN
+  // or a value out of the declared ranges; nothing is changed then.
+  LearnResult Learn(std::span<const float> sm, std::span<const float> s_next,
+                    std::uint64_t step);
+
+  const WorldSpec& spec() const { return spec_; }
+  const Partition& partition() const { return partition_; }
+  const ProgressAssessor& assessor() const { return assessor_; }
+  // Per-region values for a selector (progress, mean error, mean outcome).
+  const ProgressTable& table() const { return table_; }
+  // The exemplars of leaf region `id`.
+  const ExemplarBlock& exemplars(RegionId id) const { return regions_.at(id).block; }
+  std::uint64_t exemplar_count() const { return exemplar_count_; }
+  // Bytes held by exemplars, tree, error lists and experts.
+  std::size_t MemoryBytes() const;
+
+  // Checks SM(t) against the spec: motors, primitives and sensors.
+  void CheckSm(std::span<const float> sm) const;
+
+ private:
+  struct Region {
+    ExemplarBlock block;
+    std::unique_ptr<Expert> expert;
+    std::vector<double> outcome_sum;  // Σ S(t+1) over the block's rows
+    std::size_t retry_at = 0;  // size at which a failed C2 search is retried
+  };
+  void PredictUnchecked(RegionId id, std::span<const float> sm, std::span<float> out) const;
+  std::optional<SplitEvent> MaybeSplit(RegionId id, std::uint64_t step);
+  void RefreshValue(RegionId id);
+
+  WorldSpec spec_;
+  RegionParams region_params_;
+  ExpertFactory experts_;
+  Partition partition_;
+  ProgressAssessor assessor_;
+  ProgressTable table_;
+  std::vector<Region> regions_;  // by region id; split regions are emptied
+  // Footnote 2's monolithic variant: one expert over every exemplar.
+  std::unique_ptr<Region> global_;
+  SplitScratch scratch_;
+  std::vector<float> prediction_;
+  std::uint64_t exemplar_count_ = 0;
+};
+
+}  // namespace iac

@@ -1,0 +1,118 @@
+#include "common/iac/policy.h"
+
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace iac {
+
+Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const WorldSpec& spec,
+               std::uint64_t seed)
+    : params_(params),
+      spec_(spec),
+      rng_(seed, 2),
+      metric_(spec),
+      global_errors_(progress.smoothing, progress.window) {
+  spec_.Validate();
+  if (!(params.epsilon >= 0.0 && params.epsilon <= 1.0)) {
+    throw std::invalid_argument("policy.epsilon must be in [0, 1]");
+  }
+  if (params.candidates < 1) throw std::invalid_argument("policy.candidates must be at least 1");
+  if (!params.sensor_weights.empty() && params.sensor_weights.size() != spec.sensor_dim()) {
+    throw std::invalid_argument("policy.sensor_weights has " +
+                                std::to_string(params.sensor_weights.size()) +
+                                " weights, the world has " + std::to_string(spec.sensor_dim()) +
+                                " sensors");
+  }
+  if (params.global_memory < 1) throw std::invalid_argument("policy.global_memory must be at least 1");
+  candidate_.resize(spec.sm_dim());
+  best_.resize(spec.motor_dim());
+}
+
+double Policy::Value(const RegionValue& v) const {
+  if (params_.kind == PolicyKind::kMax) return v.mean_error;
+  double r = params_.progress_weight * (params_.absolute_progress ? std::abs(v.progress) : v.progress);
+  for (std::size_t i = 0; i < params_.sensor_weights.size() && i < v.mean_outcome.size(); ++i) {
+    r += params_.sensor_weights[i] * v.mean_outcome[i];
+  }
+  return r;
+}
+
+double Policy::GlobalValue(std::span<const float> sm) const {
+  // KGA of group 2: the expected error of the candidate (that of the nearest
+  // remembered SM) against the recent mean of the one global error curve.
+  const std::size_t n = memory_error_.size();
+  if (n == 0) return 0.0;
+  const std::size_t d = spec_.sm_dim();
+  float best = std::numeric_limits<float>::infinity();
+  double expected = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float dist = metric_.Distance(&memory_sm_[i * d], sm.data());
+    if (dist < best) {
+      best = dist;
+      expected = memory_error_[i];
+    }
+  }
+  return global_errors_.mean_error() - expected;
+}
+
+void Policy::Choose(const Partition& partition, const ProgressTable& values,
+                    std::span<const float> s, Decision& out) {
+  spec_.CheckSensors(s);
+  const std::size_t md = spec_.motor_dim();
+  out.action.resize(md);
+  std::copy(s.begin(), s.end(), candidate_.begin() + static_cast<std::ptrdiff_t>(md));
+  const std::span<float> m(candidate_.data(), md);
+
+  const bool random = params_.kind == PolicyKind::kRandom || rng_.Bernoulli(params_.epsilon);
+  if (random) {
+    SampleAction(spec_, rng_, m);
+    std::copy(m.begin(), m.end(), out.action.begin());
+    out.greedy = false;
+    out.region = partition.Locate(candidate_);
+    out.expected_reward = 0.0;
+    return;
+  }
+  double best_value = -std::numeric_limits<double>::infinity();
+  RegionId best_region = 0;
+  std::uint64_t ties = 0;
+  for (std::size_t c = 0; c < params_.candidates; ++c) {
+    SampleAction(spec_, rng_, m);
+    const RegionId region = partition.Locate(candidate_);
+    const double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
+                                                                 : Value(values.at(region));
+    // Ties are broken uniformly at random by reservoir sampling: the j-th
+    // equal candidate replaces the kept one with probability 1/j.
+    if (v > best_value) {
+      best_value = v;
+      ties = 1;
+    } else if (v == best_value) {
+      ++ties;
+      if (rng_.Below(ties) != 0) continue;
+    } else {
+      continue;
+    }
+    best_region = region;
+    std::copy(m.begin(), m.end(), best_.begin());
+  }
+  std::copy(best_.begin(), best_.end(), out.action.begin());
+  out.greedy = true;
+  out.region = best_region;
+  out.expected_reward = best_value;
+}
+
+void Policy::Observe(std::span<const float> sm, double error) {
+  if (params_.kind != PolicyKind::kGlobalProgress) return;
+  global_errors_.Push(error);
+  const std::size_t d = spec_.sm_dim();
+  if (memory_error_.size() < params_.global_memory) {
+    memory_sm_.insert(memory_sm_.end(), sm.begin(), sm.end());
+    memory_error_.push_back(error);
+  } else {
+    std::copy(sm.begin(), sm.end(), memory_sm_.begin() + static_cast<std::ptrdiff_t>(memory_next_ * d));
+    memory_error_[memory_next_] = error;
+  }
+  memory_next_ = (memory_next_ + 1) % params_.global_memory;
+}
+
+}  // namespace iac

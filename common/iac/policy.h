@@ -1,0 +1,64 @@
+// Action selection (paper §4.6): K candidate actions, each valued by the
+// region its SM would fall in; IAC takes the one of highest expected learning
+// progress, with ε-greedy random actions. Also the baselines MAX and RANDOM of
+// §6.5 and the group-2 global-progress drive of §3.2.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "common/iac/expert.h"
+#include "common/iac/params.h"
+#include "common/iac/partition.h"
+#include "common/iac/progress.h"
+#include "common/iac/rng.h"
+#include "common/iac/spec.h"
+
+namespace iac {
+
+// The action chosen for one step.
+struct Decision {
+  std::vector<float> action;   // M(t)
+  bool greedy = false;         // false for an ε or RANDOM draw
+  RegionId region = 0;         // region of the chosen (M(t), S(t))
+  double expected_reward = 0;  // its value under the policy (0 when random)
+};
+
+class Policy {
+ public:
+  // Draws from Rng(seed, 2), a stream of its own. Throws
+  // std::invalid_argument naming the field for a bad parameter.
+  Policy(const PolicyParams& params, const ProgressParams& progress, const WorldSpec& spec,
+         std::uint64_t seed);
+
+  // Chooses M(t) in context S(t) given the region partition and the regions'
+  // latest values. Throws std::invalid_argument on a malformed S(t).
+  void Choose(const Partition& partition, const ProgressTable& values,
+              std::span<const float> s, Decision& out);
+
+  // Tells the policy the error of the step just made (the group-2 drive keeps
+  // a global error curve and a memory of recent (SM, e) pairs).
+  void Observe(std::span<const float> sm, double error);
+
+  const PolicyParams& params() const { return params_; }
+  Rng& rng() { return rng_; }
+
+ private:
+  double Value(const RegionValue& v) const;
+  double GlobalValue(std::span<const float> sm) const;
+
+  PolicyParams params_;
+  WorldSpec spec_;
+  Rng rng_;
+  Metric metric_;
+  std::vector<float> candidate_;  // SM of the candidate under evaluation
+  std::vector<float> best_;
+  // Group 2 (§3.2): the global error curve and its recent (SM, e) memory.
+  ErrorWindow global_errors_;
+  std::vector<float> memory_sm_;
+  std::vector<double> memory_error_;
+  std::size_t memory_next_ = 0;
+};
+
+}  // namespace iac

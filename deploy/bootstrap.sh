@@ -1,0 +1,86 @@
+#!/usr/bin/env bash
+# One entry point for setting up, building and running the project on Debian 12.
+#   deploy/bootstrap.sh main    install what is missing, build, run the main job
+#   deploy/bootstrap.sh test    install what is missing, build, run every test
+#                               (plus once more under AddressSanitizer and UBSan)
+#   deploy/bootstrap.sh bench   install, build (Release) and run the benchmarks
+#   deploy/bootstrap.sh build   install and build only
+# Everything is incremental: a second call with nothing changed is quick.
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+ROOT=$(pwd)
+JOBS=${JOBS:-$(nproc)}
+
+log() { printf '\033[1m[bootstrap]\033[0m %s\n' "$*" >&2; }
+
+install_deps() {
+  local missing=()
+  while read -r pkg; do
+    [[ -z "$pkg" || "$pkg" == \#* ]] && continue
+    dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+  done < deploy/debian-packages.txt
+  if ((${#missing[@]})); then
+    log "installing ${missing[*]}"
+    local sudo=""
+    [[ $(id -u) -ne 0 ]] && sudo="sudo"
+    $sudo apt-get update -qq
+    DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+  fi
+}
+
+# build DIR [cmake args...]
+build() {
+  local dir=$1
+  shift
+  if [[ ! -f "$dir/build.ninja" ]]; then
+    cmake -S . -B "$dir" -G Ninja "$@"
+  fi
+  cmake --build "$dir" -j "$JOBS"
+}
+
+cmd=${1:-main}
+shift || true
+case "$cmd" in
+  build)
+    install_deps
+    build build
+    ;;
+  main)
+    install_deps
+    build build
+    out=${OUT:-out/main}
+    log "toy room, IAC, 5000 steps, 10 seeds -> $out"
+    ./build/services/runner/iac-run --world toy_room --policy IAC --steps 5000 --runs 10 \
+      --seed 1 --out "$out" "$@"
+    ./build/services/runner/iac-run --print-config --world toy_room >/dev/null
+    python3 - "$out/summary.json" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))
+print("seed  first split (step, dim, cut)      zone shares f1/f2/f3 after step 1000")
+for r in s["runs"]:
+    fs = r["first_split"]
+    w = r["label_shares"]["zone"]["shares"][2:]
+    tot = [sum(x[i] for x in w) / len(w) for i in range(3)]
+    print(f'{r["seed"]:>4}  {fs["step"]:>5} {fs["dim_name"]:>10} {fs["cut"]:.4f}   '
+          + " / ".join(f"{v:.2f}" for v in tot))
+PY
+    ;;
+  test)
+    install_deps
+    build build
+    ctest --test-dir build --output-on-failure -j "$JOBS"
+    log "again under AddressSanitizer and UBSan"
+    build build-asan -DCMAKE_BUILD_TYPE=Debug -DIAC_SANITIZE=address,undefined -DIAC_BENCHMARKS=OFF
+    ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+      ctest --test-dir build-asan --output-on-failure -j "$JOBS"
+    ;;
+  bench)
+    install_deps
+    build build-release -DCMAKE_BUILD_TYPE=Release
+    ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
+    ;;
+  *)
+    echo "usage: $0 {main|test|bench|build}" >&2
+    exit 2
+    ;;
+esac
