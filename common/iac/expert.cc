@@ -15,6 +15,56 @@ Metric::Metric(const WorldSpec& spec) {
   }
 }
 
+namespace {
+
+template <std::size_t D>
+std::size_t NearestFixed(const float* data, std::size_t n, std::size_t stride, const float* w,
+                         const float* q) {
+  std::size_t best = 0;
+  float best_d = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* r = data + i * stride;
+    float d = 0.0f;
+    for (std::size_t j = 0; j < D; ++j) {
+      const float x = r[j] - q[j];
+      d += w[j] * x * x;
+    }
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+std::size_t Metric::Nearest(const ExemplarBlock& block, const float* q) const {
+  const float* w = weights_.data();
+  const std::size_t n = block.size(), stride = block.stride();
+  switch (weights_.size()) {
+    case 1: return NearestFixed<1>(block.data(), n, stride, w, q);
+    case 2: return NearestFixed<2>(block.data(), n, stride, w, q);
+    case 3: return NearestFixed<3>(block.data(), n, stride, w, q);
+    case 4: return NearestFixed<4>(block.data(), n, stride, w, q);
+    case 5: return NearestFixed<5>(block.data(), n, stride, w, q);
+    case 6: return NearestFixed<6>(block.data(), n, stride, w, q);
+    case 7: return NearestFixed<7>(block.data(), n, stride, w, q);
+    case 8: return NearestFixed<8>(block.data(), n, stride, w, q);
+    default: break;
+  }
+  std::size_t best = 0;
+  float best_d = std::numeric_limits<float>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    const float d = Distance(block.row(i), q);
+    if (d < best_d) {
+      best_d = d;
+      best = i;
+    }
+  }
+  return best;
+}
+
 std::vector<std::size_t> NearestRows(const ExemplarBlock& block, const Metric& metric,
                                      std::span<const float> sm, std::size_t k) {
   k = std::min(k, block.size());
@@ -47,17 +97,7 @@ class NearestNeighbourExpert final : public Expert {
       std::copy(fallback_.begin(), fallback_.end(), out.begin());
       return;
     }
-    std::size_t best = 0;
-    float best_d = std::numeric_limits<float>::infinity();
-    const std::size_t n = block.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      const float d = metric_.Distance(block.row(i), sm.data());
-      if (d < best_d) {
-        best_d = d;
-        best = i;
-      }
-    }
-    const auto y = block.outcome(best);
+    const auto y = block.outcome(metric_.Nearest(block, sm.data()));
     std::copy(y.begin(), y.end(), out.begin());
   }
 

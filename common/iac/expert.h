@@ -28,6 +28,9 @@ class Metric {
     return d;
   }
   std::size_t dim() const { return weights_.size(); }
+  // Index of the row of `block` nearest to `q` (the first of equal ones);
+  // the block must not be empty. Unrolled for SM dimensions up to 8.
+  std::size_t Nearest(const ExemplarBlock& block, const float* q) const;
 
  private:
   std::vector<float> weights_;  // 1 / range²

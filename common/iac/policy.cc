@@ -11,6 +11,7 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
     : params_(params),
       spec_(spec),
       rng_(seed, 2),
+      sampler_(spec),
       metric_(spec),
       global_errors_(progress.smoothing, progress.window) {
   spec_.Validate();
@@ -66,7 +67,7 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
 
   const bool random = params_.kind == PolicyKind::kRandom || rng_.Bernoulli(params_.epsilon);
   if (random) {
-    SampleAction(spec_, rng_, m);
+    sampler_.Sample(rng_, m);
     std::copy(m.begin(), m.end(), out.action.begin());
     out.greedy = false;
     out.region = partition.Locate(candidate_);
@@ -77,7 +78,7 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
   RegionId best_region = 0;
   std::uint64_t ties = 0;
   for (std::size_t c = 0; c < params_.candidates; ++c) {
-    SampleAction(spec_, rng_, m);
+    sampler_.Sample(rng_, m);
     const RegionId region = partition.Locate(candidate_);
     const double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
                                                                  : Value(values.at(region));

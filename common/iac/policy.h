@@ -51,6 +51,7 @@ class Policy {
   PolicyParams params_;
   WorldSpec spec_;
   Rng rng_;
+  ActionSampler sampler_;
   Metric metric_;
   std::vector<float> candidate_;  // SM of the candidate under evaluation
   std::vector<float> best_;

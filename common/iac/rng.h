@@ -26,6 +26,13 @@ class Rng {
   }
   // Uniform in [lo, hi).
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
+  // Two independent uniforms in [0, 1) with 32 random bits each, from one
+  // 64-bit draw: enough for float32 actions, at half the cost.
+  void UniformPair(double& a, double& b) {
+    const std::uint64_t x = engine_();
+    a = static_cast<double>(x >> 32) * 0x1.0p-32;
+    b = static_cast<double>(x & 0xFFFFFFFFull) * 0x1.0p-32;
+  }
   // Uniform integer in [0, n), n > 0 (Lemire's unbiased multiply-shift).
   std::uint64_t Below(std::uint64_t n) {
     for (;;) {

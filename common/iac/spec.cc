@@ -117,25 +117,43 @@ void WorldSpec::CheckSensors(std::span<const float> s) const {
   }
 }
 
-void SampleAction(const WorldSpec& spec, Rng& rng, std::span<float> out) {
-  for (std::size_t j = 0; j < spec.motors.size(); ++j) {
-    out[j] = static_cast<float>(rng.Uniform(spec.motors[j].lo, spec.motors[j].hi));
+ActionSampler::ActionSampler(const WorldSpec& spec)
+    : primitives_(spec.primitives), exclusive_(spec.exclusive_primitives) {
+  for (const Channel& c : spec.motors) {
+    lo_.push_back(c.lo);
+    span_.push_back(c.hi - c.lo);
   }
-  if (spec.primitives.empty()) return;
+}
+
+void ActionSampler::Sample(Rng& rng, std::span<float> out) const {
+  const std::size_t n = lo_.size();
+  std::size_t j = 0;
+  double a, b;
+  for (; j + 1 < n; j += 2) {
+    rng.UniformPair(a, b);
+    out[j] = static_cast<float>(lo_[j] + span_[j] * a);
+    out[j + 1] = static_cast<float>(lo_[j + 1] + span_[j + 1] * b);
+  }
+  if (j < n) out[j] = static_cast<float>(lo_[j] + span_[j] * rng.Uniform());
+  if (primitives_.empty()) return;
   auto off = [&](const Primitive& p) {
     for (std::size_t d : p.motor_dims) out[d] = static_cast<float>(p.off_value);
   };
-  if (spec.exclusive_primitives) {
+  if (exclusive_) {
     // One of {none, p1, ..., pk}, uniformly.
-    const std::uint64_t on = rng.Below(spec.primitives.size() + 1);
-    for (std::size_t p = 0; p < spec.primitives.size(); ++p) {
-      if (p + 1 != on) off(spec.primitives[p]);
+    const std::uint64_t on = rng.Below(primitives_.size() + 1);
+    for (std::size_t p = 0; p < primitives_.size(); ++p) {
+      if (p + 1 != on) off(primitives_[p]);
     }
   } else {
-    for (const Primitive& p : spec.primitives) {
+    for (const Primitive& p : primitives_) {
       if (!rng.Bernoulli(0.5)) off(p);
     }
   }
+}
+
+void SampleAction(const WorldSpec& spec, Rng& rng, std::span<float> out) {
+  ActionSampler(spec).Sample(rng, out);
 }
 
 }  // namespace iac

@@ -64,9 +64,22 @@ struct WorldSpec {
 
 class Rng;
 
-// Draws an action uniformly within the declared motor ranges, with the
-// primitives switched on or off as the spec says. Writes spec.motor_dim()
-// values into `out`.
+// Draws actions uniformly within the declared motor ranges, with the
+// primitives switched on or off as the spec says; built once per spec, since
+// an IAC step samples K candidates.
+class ActionSampler {
+ public:
+  explicit ActionSampler(const WorldSpec& spec);
+  // Writes spec.motor_dim() values into `out`.
+  void Sample(Rng& rng, std::span<float> out) const;
+
+ private:
+  std::vector<double> lo_, span_;
+  std::vector<Primitive> primitives_;
+  bool exclusive_ = true;
+};
+
+// One action from ActionSampler(spec) (convenient, not for hot loops).
 void SampleAction(const WorldSpec& spec, Rng& rng, std::span<float> out);
 
 }  // namespace iac
