@@ -26,12 +26,15 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
                                 " sensors");
   }
   if (params.global_memory < 1) throw std::invalid_argument("policy.global_memory must be at least 1");
+  plain_progress_ = params.kind == PolicyKind::kIac && !params.absolute_progress &&
+                    params.progress_weight == 1.0 && params.sensor_weights.empty();
   candidate_.resize(spec.sm_dim());
   best_.resize(spec.motor_dim());
 }
 
 double Policy::Value(const RegionValue& v) const {
   if (params_.kind == PolicyKind::kMax) return v.mean_error;
+  if (plain_progress_) return v.progress;
   double r = params_.progress_weight * (params_.absolute_progress ? std::abs(v.progress) : v.progress);
   for (std::size_t i = 0; i < params_.sensor_weights.size() && i < v.mean_outcome.size(); ++i) {
     r += params_.sensor_weights[i] * v.mean_outcome[i];

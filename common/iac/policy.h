@@ -49,6 +49,7 @@ class Policy {
   double GlobalValue(std::span<const float> sm) const;
 
   PolicyParams params_;
+  bool plain_progress_ = false;  // the paper's reward: the signed LP alone
   WorldSpec spec_;
   Rng rng_;
   ActionSampler sampler_;

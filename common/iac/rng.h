@@ -22,7 +22,8 @@ class Rng {
 
   // Uniform in [0, 1), 53 random bits.
   double Uniform() {
-    return static_cast<double>(engine_() >> 11) * 0x1.0p-53;
+    // Through int64 so that the conversion is one instruction.
+    return static_cast<double>(static_cast<std::int64_t>(engine_() >> 11)) * 0x1.0p-53;
   }
   // Uniform in [lo, hi).
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
@@ -30,8 +31,8 @@ class Rng {
   // 64-bit draw: enough for float32 actions, at half the cost.
   void UniformPair(double& a, double& b) {
     const std::uint64_t x = engine_();
-    a = static_cast<double>(x >> 32) * 0x1.0p-32;
-    b = static_cast<double>(x & 0xFFFFFFFFull) * 0x1.0p-32;
+    a = static_cast<double>(static_cast<std::int64_t>(x >> 32)) * 0x1.0p-32;
+    b = static_cast<double>(static_cast<std::int64_t>(x & 0xFFFFFFFFull)) * 0x1.0p-32;
   }
   // Uniform integer in [0, n), n > 0 (Lemire's unbiased multiply-shift).
   std::uint64_t Below(std::uint64_t n) {
