@@ -28,14 +28,19 @@ install_deps() {
   fi
 }
 
-# build DIR [cmake args...]
+# build DIR [--target T] [cmake args...]
 build() {
   local dir=$1
   shift
+  local target=()
+  if [[ "${1:-}" == --target ]]; then
+    target=(--target "$2")
+    shift 2
+  fi
   if [[ ! -f "$dir/build.ninja" ]]; then
     cmake -S . -B "$dir" -G Ninja "$@"
   fi
-  cmake --build "$dir" -j "$JOBS"
+  cmake --build "$dir" -j "$JOBS" "${target[@]}"
 }
 
 cmd=${1:-main}
@@ -76,7 +81,7 @@ PY
     ;;
   bench)
     install_deps
-    build build-release -DCMAKE_BUILD_TYPE=Release
+    build build-release --target iac_bench -DCMAKE_BUILD_TYPE=Release
     ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
     ;;
   *)
