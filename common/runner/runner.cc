@@ -223,9 +223,16 @@ std::vector<RunStats> RunBatch(const Experiment& config, const std::filesystem::
   if (show_progress) {
     const bool tty = isatty(STDERR_FILENO) != 0;
     const auto t0 = std::chrono::steady_clock::now();
-    while (done_runs.load() < runs) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(tty ? 250 : 2000));
-      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto period = std::chrono::milliseconds(tty ? 250 : 2000);
+    auto last = t0;
+    bool finished = false;
+    while (!finished) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      finished = done_runs.load() >= runs;
+      const auto now = std::chrono::steady_clock::now();
+      if (!finished && now - last < period) continue;
+      last = now;
+      const double secs = std::chrono::duration<double>(now - t0).count();
       const std::uint64_t d = done_steps.load();
       std::fprintf(stderr, "%s[iac-run] runs %u/%u  steps %llu/%llu (%.0f%%)  %.0f steps/s%s",
                    tty ? "\r" : "", done_runs.load(), runs, static_cast<unsigned long long>(d),
