@@ -10,7 +10,7 @@ int main(int argc, char** argv) {
   CLI::App app{
       "iac-run: runs Intelligent Adaptive Curiosity (Oudeyer, Kaplan, Hafner 2007) in one\n"
       "process on a simulated world, and writes trace.csv, splits.csv and summary.json."};
-  std::string config_file, world, policy, expert, out = "out/run";
+  std::string config_file, world, policy, expert, out;
   std::vector<std::string> sets;
   std::uint64_t steps = 0, seed = 0;
   std::uint32_t runs = 0;
@@ -27,7 +27,7 @@ int main(int argc, char** argv) {
   app.add_option("--runs", runs, "runs, with seeds seed, seed+1, ..., in parallel");
   app.add_option("--epsilon", epsilon, "probability of a random action");
   app.add_option("--set", sets, "any config field, e.g. --set progress.smoothing=25 (repeatable)");
-  app.add_option("-o,--out", out, "output folder");
+  app.add_option("-o,--out", out, "output folder (default: the config's `output`, \"out\")");
   app.add_option("-j,--threads", threads, "threads for --runs");
   app.add_flag("--no-trace", no_trace, "write only summary.json, not trace.csv and splits.csv");
   app.add_flag("-q,--quiet", quiet, "no progress display");
@@ -51,6 +51,7 @@ int main(int argc, char** argv) {
       std::printf("%s\n", iac::ToJson(config).c_str());
       return 0;
     }
+    if (out.empty()) out = config.output;
     const auto stats = iac::RunBatch(config, out, threads, !no_trace, !quiet);
     double steps_total = 0, secs = 0;
     for (const auto& s : stats) {
