@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # One entry point for setting up, building and running the project on Debian 12.
-#   deploy/bootstrap.sh main    install what is missing, build, run the main job
+#   deploy/bootstrap.sh main    install what is missing, build, run the main job:
+#                               the distributed stack on loopback (deploy/iac-stack run)
+#   deploy/bootstrap.sh runner  the same toy room in one process, 10 seeds (iac-run)
 #   deploy/bootstrap.sh test    install what is missing, build, run every test
 #                               (plus once more under AddressSanitizer and UBSan)
 #   deploy/bootstrap.sh bench   install, build (Release) and run the benchmarks
@@ -54,7 +56,14 @@ case "$cmd" in
     install_deps
     build build
     out=${OUT:-out/main}
-    log "toy room, IAC, 5000 steps, 10 seeds -> $out"
+    log "the stack on loopback: toy room, IAC, lockstep, deploy/experiment.json -> $out"
+    deploy/iac-stack run --out "$out" "$@"
+    ;;
+  runner)
+    install_deps
+    build build
+    out=${OUT:-out/runner}
+    log "in one process: toy room, IAC, 5000 steps, 10 seeds -> $out"
     ./build/services/runner/iac-run --world toy_room --policy IAC --steps 5000 --runs 10 \
       --seed 1 --out "$out" "$@"
     ./build/services/runner/iac-run --print-config --world toy_room >/dev/null
@@ -85,7 +94,7 @@ PY
     ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
     ;;
   *)
-    echo "usage: $0 {main|test|bench|build}" >&2
+    echo "usage: $0 {main|runner|test|bench|build}" >&2
     exit 2
     ;;
 esac

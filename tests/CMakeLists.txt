@@ -12,3 +12,26 @@ iac_test(runner_test SOURCES unit/runner_test.cc LIBS iac_runner)
 if(IAC_BENCHMARKS)
   add_subdirectory(bench)
 endif()
+add_subdirectory(deploy)
+add_subdirectory(mcap)
+
+# Integration tests of the DDS stack: the real service executables as child
+# processes, each test on a domain id of its own over the loopback XML.
+foreach(t lockstep_test dds_layer_test)
+  iac_test(${t} SOURCES integration/${t}.cc integration/stack.cc LIBS iac_service iac_runner)
+  add_dependencies(${t} iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder)
+  target_compile_definitions(${t} PRIVATE
+    IAC_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml"
+    IAC_WORLD_BRIDGE_EXE="$<TARGET_FILE:iac-world-bridge>"
+    IAC_PREDICTOR_EXE="$<TARGET_FILE:iac-predictor>"
+    IAC_ASSESSOR_EXE="$<TARGET_FILE:iac-assessor>"
+    IAC_SELECTOR_EXE="$<TARGET_FILE:iac-selector>"
+    IAC_RECORDER_EXE="$<TARGET_FILE:iac-recorder>")
+endforeach()
+
+# A robot in another network namespace runs a whole experiment with the stack.
+add_test(NAME remote_robot_netns
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/remote_robot_test.sh
+                 $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
+                 ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
+set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)

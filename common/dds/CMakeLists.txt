@@ -1,0 +1,13 @@
+# The one C++ layer over the Cyclone DDS C API (entities, QoS profiles,
+# topics, conversions to the core's types, JSON of samples) ...
+add_library(iac_dds dds.cc topics.cc convert.cc json.cc)
+target_link_libraries(iac_dds PUBLIC iac_msgs iac_core spdlog::spdlog nlohmann_json::nlohmann_json
+                      PRIVATE iac_warnings)
+
+# ... and what the service executables share (command line, signals, the
+# Service base with its heartbeat and readiness handshake).
+add_library(iac_service service.cc)
+target_link_libraries(iac_service PUBLIC iac_dds iac_config CLI11::CLI11 Threads::Threads
+                      PRIVATE iac_warnings)
+target_compile_definitions(iac_service PRIVATE
+  IAC_DEFAULT_DDS_CONFIG="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")

@@ -1,0 +1,290 @@
+#include "common/dds/service.h"
+
+#include "common/dds/convert.h"
+
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+
+#ifndef IAC_DEFAULT_DDS_CONFIG
+#error "IAC_DEFAULT_DDS_CONFIG must name the loopback Cyclone XML"
+#endif
+
+namespace iac::dds {
+
+std::string DefaultDdsConfig() { return IAC_DEFAULT_DDS_CONFIG; }
+
+void ConfigureCyclone(const std::string& xml_path, bool force) {
+  if (!force && std::getenv("CYCLONEDDS_URI") != nullptr) return;
+  if (!std::filesystem::exists(xml_path)) {
+    throw std::runtime_error("Cyclone DDS config '" + xml_path + "' does not exist");
+  }
+  const std::string uri = "file://" + std::filesystem::absolute(xml_path).string();
+  if (setenv("CYCLONEDDS_URI", uri.c_str(), 1) != 0) {
+    throw std::runtime_error("cannot set CYCLONEDDS_URI");
+  }
+}
+
+void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
+  app.add_option("-c,--config", o.config_file, "experiment config (JSON, docs/configuration.md)")
+      ->check(CLI::ExistingFile);
+  app.add_option("--set", o.sets, "any config field, e.g. --set progress.smoothing=25 (repeatable)");
+  app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
+  app.add_option("--run-id", o.run_id, "run id carried by every sample (default: the config's, or 'run')");
+  app.add_option("--dds-config", o.dds_config,
+                 "Cyclone DDS XML (default: $CYCLONEDDS_URI if set, else " + DefaultDdsConfig() + ")");
+  app.add_option("--name", o.name, "instance name in ServiceStatus (default: the role)");
+  app.add_option("--stack", o.stack,
+                 "roles taking part in the run; writers wait for their readers "
+                 "(world_bridge predictor assessor selector [recorder])")
+      ->delimiter(',')
+      ->capture_default_str();
+  app.add_option("--linger", o.linger, "seconds to stay up once this service's part is done")
+      ->capture_default_str();
+  app.add_option("--heartbeat", o.heartbeat, "seconds between ServiceStatus samples")
+      ->capture_default_str();
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
+}
+
+Experiment PrepareService(ServiceOptions& o, const std::string& role) {
+  std::string tag = role;
+  std::replace(tag.begin(), tag.end(), '_', '-');
+  spdlog::set_pattern("[%H:%M:%S.%e] [iac-" + tag + "] [%l] %v");
+  const auto level = spdlog::level::from_str(o.log_level);
+  if (level == spdlog::level::off && o.log_level != "off") {
+    throw ConfigError("--log-level", "unknown level '" + o.log_level + "'");
+  }
+  spdlog::set_level(level);
+  if (o.name.empty()) o.name = role;
+  if (!(o.linger >= 0)) throw ConfigError("--linger", "must be at least 0");
+  if (!(o.heartbeat > 0)) throw ConfigError("--heartbeat", "must be positive");
+  for (const std::string& r : o.stack) {
+    const auto known = {kWorldBridge, kPredictor, kAssessor, kSelector, kRecorder};
+    if (std::find(known.begin(), known.end(), r) == known.end()) {
+      throw ConfigError("--stack", "unknown role '" + r + "'");
+    }
+  }
+  Experiment e = LoadExperiment(
+      o.config_file.empty() ? std::nullopt : std::optional<std::filesystem::path>(o.config_file),
+      o.sets);
+  if (!o.run_id.empty()) e.run_id = o.run_id;
+  if (e.run_id.empty()) e.run_id = "run";
+  ConfigureCyclone(o.dds_config.empty() ? DefaultDdsConfig() : o.dds_config, !o.dds_config.empty());
+  return e;
+}
+
+SignalWatcher::SignalWatcher() {
+  sigset_t set;
+  sigemptyset(&set);
+  sigaddset(&set, SIGINT);
+  sigaddset(&set, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &set, nullptr);
+  thread_ = std::thread([this, set] {
+    const timespec tick{0, 100 * 1000 * 1000};
+    while (!quit_.load()) {
+      const int sig = sigtimedwait(&set, nullptr, &tick);
+      if (sig <= 0) continue;
+      std::lock_guard<std::mutex> lock(mu_);
+      if (f_) f_(sig);
+    }
+  });
+}
+
+SignalWatcher::~SignalWatcher() {
+  quit_.store(true);
+  thread_.join();
+}
+
+void SignalWatcher::OnSignal(std::function<void(int)> f) {
+  std::lock_guard<std::mutex> lock(mu_);
+  f_ = std::move(f);
+}
+
+Service::Service(std::string role, const ServiceOptions& opts, const Experiment& config)
+    : opts_(opts),
+      config_(config),
+      role_(std::move(role)),
+      name_(opts.name.empty() ? role_ : opts.name),
+      run_id_(config.run_id),
+      participant_(static_cast<dds_domainid_t>(opts.domain)),
+      waitset_(participant_),
+      stop_guard_(participant_),
+      status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
+      status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)) {
+  waitset_.Attach(stop_guard_.get(), 0);
+  spdlog::info("{} '{}' of run '{}' on domain {}", role_, name_, run_id_, opts.domain);
+}
+
+Service::~Service() = default;
+
+void Service::RequestStop() {
+  stop_.store(true);
+  try {
+    stop_guard_.Trigger();
+  } catch (const std::exception& e) {
+    spdlog::warn("cannot wake the waitset: {}", e.what());
+  }
+}
+
+bool Service::InStack(std::string_view role) const {
+  return std::find(opts_.stack.begin(), opts_.stack.end(), role) != opts_.stack.end();
+}
+
+void Service::RequireReaders(const WriterBase& w, TopicId topic) {
+  Requirement req{&w, topic, {}};
+  for (std::string_view r : Info(topic).readers) {
+    if (r != role_ && InStack(r)) req.tags.push_back(ReaderTag(r, run_id_));
+  }
+  requirements_.push_back(std::move(req));
+}
+
+bool Service::WritersMatched() {
+  std::vector<std::string> missing;
+  for (const Requirement& req : requirements_) {
+    const auto have = req.writer->MatchedReaderUserData();
+    for (const std::string& tag : req.tags) {
+      if (std::find(have.begin(), have.end(), tag) == have.end()) {
+        missing.push_back(std::string(Info(req.topic).name) + " <- " + tag);
+      }
+    }
+  }
+  if (missing.empty()) return true;
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_wait_log_ > std::chrono::seconds(2)) {
+    last_wait_log_ = now;
+    spdlog::info("waiting for {} reader(s), e.g. {}", missing.size(), missing.front());
+  }
+  return false;
+}
+
+void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reason) {
+  ++refused_;
+  message_ = std::string("refused ") + Info(topic).name + " step " + std::to_string(step) + ": " +
+             reason;
+  if (refused_ <= 20 || refused_ % 100 == 0) {
+    spdlog::warn("{} (refused so far: {})", message_, refused_);
+  }
+}
+
+void Service::SetState(const std::string& state) {
+  if (state == state_) return;
+  spdlog::info("state {} -> {} (step {})", state_, state, step_);
+  state_ = state;
+  if (state_ == "done") done_at_ = std::chrono::steady_clock::now();
+  PublishStatus();
+}
+
+void Service::PublishStatus() {
+  iac_msgs_ServiceStatus m{};
+  m.service = Str(name_);
+  m.role = Str(role_);
+  m.run_id = Str(run_id_);
+  m.step = step_;
+  m.state = Str(state_);
+  m.heartbeat = ++heartbeat_;
+  m.received = received_;
+  m.published = published_;
+  m.refused = refused_;
+  m.progress_age = progress_age_;
+  m.pid = static_cast<std::int32_t>(getpid());
+  m.message = Str(message_);
+  status_writer_.Write(m);
+}
+
+int Service::Run() {
+  using Clock = std::chrono::steady_clock;
+  const auto period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(opts_.heartbeat));
+  const auto linger = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(opts_.linger));
+  auto next_beat = Clock::now();
+  int code = 0;
+  try {
+    for (;;) {
+      if (stop_.load()) {
+        SetState("stopping");
+        break;
+      }
+      const auto now = Clock::now();
+      if (now >= next_beat) {
+        PublishStatus();
+        next_beat = now + period;
+      }
+      if (state_ == "starting" && Prepared() && WritersMatched()) {
+        SetState("ready");
+        OnReady();
+      }
+      if (state_ == "done" && now - done_at_ >= linger) break;
+      auto until = next_beat;
+      if (state_ == "starting") until = std::min(until, now + std::chrono::milliseconds(20));
+      if (state_ == "done") until = std::min(until, done_at_ + linger);
+      const auto wait = std::max<Clock::duration>(until - now, Clock::duration::zero());
+      waitset_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count());
+      stop_guard_.TakeTriggered();
+      Poll();
+    }
+  } catch (const std::exception& e) {
+    spdlog::error("failed: {}", e.what());
+    message_ = std::string("failed: ") + e.what();
+    code = 1;
+    try {
+      state_ = "failed";
+      PublishStatus();
+    } catch (const std::exception&) {
+    }
+  }
+  spdlog::info("exiting: step {}, received {}, published {}, refused {}", step_, received_,
+               published_, refused_);
+  return code;
+}
+
+int ServiceMain(int argc, char** argv, const std::string& role, const std::string& description,
+                const std::function<void(CLI::App&)>& add_options,
+                const std::function<std::unique_ptr<Service>(const ServiceOptions&,
+                                                             const Experiment&)>& make) {
+  SignalWatcher signals;  // first: the DDS threads inherit its signal mask
+  CLI::App app{description};
+  ServiceOptions opts;
+  AddServiceOptions(app, opts);
+  if (add_options) add_options(app);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    // --help exits 0; any other command-line error 2, as a bad config does.
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  std::string exe = "iac-" + role;
+  std::replace(exe.begin(), exe.end(), '_', '-');
+  std::unique_ptr<Service> service;
+  Experiment config;
+  try {
+    config = PrepareService(opts, role);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", exe.c_str(), e.what());
+    return 2;
+  }
+  try {
+    service = make(opts, config);
+  } catch (const ConfigError& e) {
+    std::fprintf(stderr, "%s: error: %s\n", exe.c_str(), e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: cannot start: %s\n", exe.c_str(), e.what());
+    return 1;
+  }
+  Service* s = service.get();
+  signals.OnSignal([s](int sig) {
+    spdlog::info("signal {}: stopping", sig);
+    s->RequestStop();
+  });
+  const int code = service->Run();
+  signals.OnSignal(nullptr);
+  return code;
+}
+
+}  // namespace iac::dds

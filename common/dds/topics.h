@@ -1,0 +1,94 @@
+// The topics of the stack (DESIGN §4; docs/topics.md is the table in prose):
+// their names, types, QoS profiles and which service roles read them, so that
+// a writer can tell when every reader the run needs has matched it.
+#pragma once
+
+#include <array>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "common/dds/dds.h"
+#include "idl/iac.h"
+
+namespace iac::dds {
+
+// The service roles (DESIGN §4's table).
+inline constexpr std::string_view kWorldBridge = "world_bridge";
+inline constexpr std::string_view kPredictor = "predictor";
+inline constexpr std::string_view kAssessor = "assessor";
+inline constexpr std::string_view kSelector = "selector";
+inline constexpr std::string_view kRecorder = "recorder";
+// The roles a lockstep run cannot do without.
+std::vector<std::string> DefaultStack();
+
+enum class TopicId {
+  kWorldSpec,
+  kSensorState,
+  kMotorCommand,
+  kTransition,
+  kPredictionError,
+  kRegionSplit,
+  kRegionStats,
+  kLearningProgress,
+  kServiceStatus,
+};
+inline constexpr std::size_t kTopicCount = 9;
+
+// One row of the topic table.
+struct TopicInfo {
+  TopicId id;
+  const char* name;                    // the DDS topic name
+  const char* type;                    // the IDL type
+  std::vector<std::string_view> readers;  // roles that subscribe to it
+};
+
+const std::array<TopicInfo, kTopicCount>& TopicTable();
+const TopicInfo& Info(TopicId id);
+// The QoS profile of topic `id` (dds.h), for writers and readers alike.
+Qos TopicQos(TopicId id);
+
+// The user data a reader of `role` in run `run_id` declares, and the test
+// a writer applies to it.
+std::string ReaderTag(std::string_view role, std::string_view run_id);
+
+#define IAC_DDS_TOPIC(T, ID)                                                          \
+  template <>                                                                          \
+  struct TopicTraits<T> {                                                              \
+    static const dds_topic_descriptor_t* descriptor() { return &T##_desc; }           \
+    static constexpr TopicId kId = ID;                                                 \
+  };
+IAC_DDS_TOPIC(iac_msgs_WorldSpec, TopicId::kWorldSpec)
+IAC_DDS_TOPIC(iac_msgs_SensorState, TopicId::kSensorState)
+IAC_DDS_TOPIC(iac_msgs_MotorCommand, TopicId::kMotorCommand)
+IAC_DDS_TOPIC(iac_msgs_Transition, TopicId::kTransition)
+IAC_DDS_TOPIC(iac_msgs_PredictionError, TopicId::kPredictionError)
+IAC_DDS_TOPIC(iac_msgs_RegionSplit, TopicId::kRegionSplit)
+IAC_DDS_TOPIC(iac_msgs_RegionStats, TopicId::kRegionStats)
+IAC_DDS_TOPIC(iac_msgs_LearningProgress, TopicId::kLearningProgress)
+IAC_DDS_TOPIC(iac_msgs_ServiceStatus, TopicId::kServiceStatus)
+#undef IAC_DDS_TOPIC
+
+// Creates the topic of type T with its table name and QoS.
+template <class T>
+Topic<T> MakeTopic(const Participant& p) {
+  const TopicId id = TopicTraits<T>::kId;
+  return Topic<T>(p, Info(id).name, TopicQos(id));
+}
+
+// A writer of T with its topic's QoS.
+template <class T>
+Writer<T> MakeWriter(const Participant& p, const Topic<T>& topic) {
+  return Writer<T>(p, topic, TopicQos(TopicTraits<T>::kId));
+}
+
+// A reader of T with its topic's QoS, declaring `tag` (ReaderTag) in its user
+// data; an empty tag declares none (a monitor that no writer waits for).
+template <class T>
+Reader<T> MakeReader(const Participant& p, const Topic<T>& topic, const std::string& tag) {
+  Qos q = TopicQos(TopicTraits<T>::kId);
+  if (!tag.empty()) q.UserData(tag);
+  return Reader<T>(p, topic, q);
+}
+
+}  // namespace iac::dds

@@ -1,0 +1,30 @@
+<?xml version="1.0" encoding="UTF-8"?>
+<!--
+  Cyclone DDS 0.10 configuration for a stack on one host (DESIGN.md §6):
+  loopback only, no multicast, unicast discovery of the participants on
+  127.0.0.1. Every service and every test uses it (CYCLONEDDS_URI=file://...),
+  so that nothing is ever sent on eth0. Domain id="any": it applies to every
+  domain id, so that tests can each take a domain of their own.
+-->
+<CycloneDDS xmlns="https://cdds.io/config"
+            xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance"
+            xsi:schemaLocation="https://cdds.io/config https://raw.githubusercontent.com/eclipse-cyclonedds/cyclonedds/releases/0.10.x/etc/cyclonedds.xsd">
+  <Domain id="any">
+    <General>
+      <Interfaces>
+        <NetworkInterface name="lo"/>
+      </Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <!-- Unicast discovery probes the ports of participant indices
+           0..MaxAutoParticipantIndex; the default of 9 fails past about
+           nine processes. -->
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>64</MaxAutoParticipantIndex>
+      <Peers>
+        <Peer address="127.0.0.1"/>
+      </Peers>
+    </Discovery>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,61 @@
+// The learning-progress assessor (DESIGN §4, paper §4.5): wraps
+// iac::ProgressAssessor, one error list per leaf region. It records each
+// PredictionError in its region's list and publishes that region's
+// LearningProgress; when the error caused a split (caused_split), it waits
+// for the RegionSplit of that step, applies it after the error (the order
+// iac::Learner follows) and publishes the progress of both children.
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <map>
+#include <set>
+#include <vector>
+
+#include "common/dds/service.h"
+#include "common/iac/progress.h"
+
+namespace iac::svc {
+
+class Assessor final : public dds::Service {
+ public:
+  Assessor(const dds::ServiceOptions& opts, const Experiment& config);
+
+  const ProgressAssessor& assessor() const { return assessor_; }
+
+ protected:
+  void Poll() override;
+
+ private:
+  // A received PredictionError, waiting for its turn (and for its split).
+  struct Pending {
+    RegionId region = 0;
+    double error = 0.0;
+    bool caused_split = false;
+    std::chrono::steady_clock::time_point since;
+  };
+  void TakeSplits();
+  void TakeErrors();
+  // Applies the errors of consecutive steps while their inputs are in.
+  void Process();
+  // Returns whether `p`, an error of `step`, could be applied now; refuses
+  // it and returns false when it can never be.
+  bool Usable(std::uint64_t step, const Pending& p, const SplitEvent** split);
+  void Publish(RegionId region, std::uint64_t step, double error, RegionId step_region,
+               bool split);
+
+  dds::Topic<iac_msgs_PredictionError> error_topic_;
+  dds::Reader<iac_msgs_PredictionError> error_reader_;
+  dds::Topic<iac_msgs_RegionSplit> split_topic_;
+  dds::Reader<iac_msgs_RegionSplit> split_reader_;
+  dds::Topic<iac_msgs_LearningProgress> progress_topic_;
+  dds::Writer<iac_msgs_LearningProgress> progress_writer_;
+
+  ProgressAssessor assessor_;
+  std::set<RegionId> split_regions_;              // regions that are no longer leaves
+  std::map<std::uint64_t, std::vector<Pending>> errors_;  // by step
+  std::multimap<RegionId, SplitEvent> splits_;    // received, not yet applied, by parent
+  std::uint64_t next_step_ = 0;
+};
+
+}  // namespace iac::svc

@@ -1,0 +1,133 @@
+#include "services/world_bridge/world_bridge.h"
+
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <stdexcept>
+
+#include "common/dds/convert.h"
+
+namespace iac::svc {
+
+using dds::TopicId;
+
+WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& config)
+    : WorldBridge(opts, config, MakeWorld(config)) {}
+
+WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& config,
+                         std::unique_ptr<World> world)
+    : Service(std::string(dds::kWorldBridge), opts, config),
+      world_(std::move(world)),
+      steps_(config.steps),
+      spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
+      spec_writer_(dds::MakeWriter(participant_, spec_topic_)),
+      sensor_topic_(dds::MakeTopic<iac_msgs_SensorState>(participant_)),
+      sensor_writer_(dds::MakeWriter(participant_, sensor_topic_)),
+      transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
+      transition_writer_(dds::MakeWriter(participant_, transition_topic_)),
+      command_topic_(dds::MakeTopic<iac_msgs_MotorCommand>(participant_)),
+      command_reader_(AddReader(command_topic_)),
+      status_reader_(AddReader(status_topic_)) {
+  world_->Reset(config.seed);
+  const WorldSpec& spec = world_->spec();
+  s_.resize(spec.sensor_dim());
+  s_next_.resize(spec.sensor_dim());
+  sm_.resize(spec.sm_dim());
+  RequireReaders(sensor_writer_, TopicId::kSensorState);
+  RequireReaders(transition_writer_, TopicId::kTransition);
+  // TRANSIENT_LOCAL: the predictor and the selector get it whenever they join.
+  const dds::WorldSpecSample sample(spec, run_id_, steps_);
+  spec_writer_.Write(sample.get());
+  CountPublished();
+  spdlog::info("world '{}' (seed {}): {} motors, {} sensors, {} steps", spec.name, config.seed,
+               spec.motor_dim(), spec.sensor_dim(), steps_);
+}
+
+void WorldBridge::Poll() {
+  TakeStatus();
+  MaybeStart();
+  TakeCommands();
+}
+
+void WorldBridge::TakeStatus() {
+  status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
+    if (dds::View(m.run_id) != run_id_) return;  // another run's heartbeat
+    peer_state_[std::string(dds::View(m.role))] = std::string(dds::View(m.state));
+  });
+}
+
+bool WorldBridge::PeersReady() const {
+  for (const std::string& role : opts_.stack) {
+    if (role == dds::kWorldBridge) continue;
+    const auto it = peer_state_.find(role);
+    if (it == peer_state_.end()) return false;
+    if (it->second != "ready" && it->second != "running" && it->second != "done") return false;
+  }
+  return true;
+}
+
+void WorldBridge::MaybeStart() {
+  if (started_ || state() != "ready" || !PeersReady()) return;
+  started_ = true;
+  SetState("running");
+  if (steps_ == 0) {
+    SetState("done");
+    return;
+  }
+  spdlog::info("every service of the stack is ready: starting the run");
+  PublishSensors();
+}
+
+void WorldBridge::PublishSensors() {
+  const auto now = world_->sensors();
+  std::copy(now.begin(), now.end(), s_.begin());
+  iac_msgs_SensorState m{};
+  m.run_id = dds::Str(run_id_);
+  m.step = t_;
+  m.values = dds::FloatSeq(s_);
+  sensor_writer_.Write(m);
+  CountPublished();
+}
+
+void WorldBridge::TakeCommands() {
+  const WorldSpec& spec = world_->spec();
+  command_reader_.TakeAll([&](const iac_msgs_MotorCommand& m, const dds_sample_info_t&) {
+    CountReceived();
+    try {
+      dds::CheckRun(m.run_id, run_id_);
+      if (!started_) throw dds::SampleError("the run has not started");
+      if (t_ >= steps_) throw dds::SampleError("the run is over");
+      if (m.step != t_) {
+        throw dds::SampleError("command for step " + std::to_string(m.step) +
+                               ", the world waits for step " + std::to_string(t_));
+      }
+      const auto action = dds::Values(m.values);
+      try {
+        spec.CheckAction(action);
+      } catch (const std::invalid_argument& e) {
+        throw dds::SampleError(e.what());
+      }
+      std::copy(action.begin(), action.end(), sm_.begin());
+      std::copy(s_.begin(), s_.end(), sm_.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
+      world_->Act(action);
+    } catch (const std::invalid_argument& e) {  // SampleError, or the world's own refusal
+      Refuse(TopicId::kMotorCommand, m.step, e.what());
+      return;
+    }
+    const auto next = world_->sensors();
+    std::copy(next.begin(), next.end(), s_next_.begin());
+    iac_msgs_Transition tr{};
+    tr.run_id = dds::Str(run_id_);
+    tr.step = t_;
+    tr.sm = dds::FloatSeq(sm_);
+    tr.s_next = dds::FloatSeq(s_next_);
+    transition_writer_.Write(tr);
+    CountPublished();
+    ++t_;
+    set_step(t_);
+    PublishSensors();
+    if (t_ == steps_) SetState("done");
+  });
+}
+
+}  // namespace iac::svc

@@ -1,0 +1,58 @@
+// The world bridge (DESIGN §4): hosts a simulated world (the toy room or the
+// playground, as the experiment config says), declares its WorldSpec, and in
+// lockstep executes one MotorCommand per step: on M(t) it acts, then
+// publishes the Transition (SM(t), S(t+1)) and the next SensorState. It starts
+// the run (publishes S(0)) only once every service of the stack reports ready.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/dds/service.h"
+#include "common/worlds/world.h"
+
+namespace iac::svc {
+
+class WorldBridge final : public dds::Service {
+ public:
+  // Hosts MakeWorld(config), Reset(config.seed).
+  WorldBridge(const dds::ServiceOptions& opts, const Experiment& config);
+  // Hosts `world` (not yet Reset): tests and robot adapters bring their own.
+  WorldBridge(const dds::ServiceOptions& opts, const Experiment& config,
+              std::unique_ptr<World> world);
+
+  // The next step to execute.
+  std::uint64_t step() const { return t_; }
+
+ protected:
+  void Poll() override;
+
+ private:
+  void TakeStatus();
+  void TakeCommands();
+  void MaybeStart();
+  void PublishSensors();
+  bool PeersReady() const;
+
+  std::unique_ptr<World> world_;
+  std::uint64_t steps_;
+  dds::Topic<iac_msgs_WorldSpec> spec_topic_;
+  dds::Writer<iac_msgs_WorldSpec> spec_writer_;
+  dds::Topic<iac_msgs_SensorState> sensor_topic_;
+  dds::Writer<iac_msgs_SensorState> sensor_writer_;
+  dds::Topic<iac_msgs_Transition> transition_topic_;
+  dds::Writer<iac_msgs_Transition> transition_writer_;
+  dds::Topic<iac_msgs_MotorCommand> command_topic_;
+  dds::Reader<iac_msgs_MotorCommand> command_reader_;
+  dds::Reader<iac_msgs_ServiceStatus> status_reader_;
+
+  std::map<std::string, std::string> peer_state_;  // role -> its latest state
+  bool started_ = false;
+  std::uint64_t t_ = 0;
+  std::vector<float> s_, sm_, s_next_;
+};
+
+}  // namespace iac::svc

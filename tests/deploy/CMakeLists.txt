@@ -1,0 +1,10 @@
+# deploy/: the compose file against the launcher's manifest (and a self-test
+# that breaks copies of them, to show the check can fail), and the launcher's
+# process handling on stand-ins for the services. Debian's python3 for PyYAML.
+add_test(NAME deploy_compose_matches_launcher
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compose_matches_launcher.py)
+add_test(NAME deploy_compose_check_catches_mismatch
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/compose_matches_launcher.py --self-test)
+add_test(NAME deploy_launcher_fake_stack
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launcher_fake_stack.sh $<TARGET_FILE:iac-run>)
+set_tests_properties(deploy_launcher_fake_stack PROPERTIES TIMEOUT 300)

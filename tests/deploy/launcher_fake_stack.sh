@@ -1,0 +1,174 @@
+#!/usr/bin/env bash
+# Tests deploy/iac-stack (up, status, logs, down, run, and its failures) on
+# stand-ins for the five services: small shell scripts with the services'
+# names that log what the real ones log, so the launcher's process handling is
+# checked without DDS. The real stack runs in the integration tests and in
+# the main job.
+#
+#   tests/deploy/launcher_fake_stack.sh PATH/TO/iac-run
+set -euo pipefail
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+RUNNER=${1:?usage: $0 PATH/TO/iac-run}
+STACK=$ROOT/deploy/iac-stack
+TMP=$(mktemp -d)
+FAILS=0
+cleanup() {
+  "$STACK" down --out "$TMP/out" --grace 1 >/dev/null 2>&1 || true
+  rm -rf "$TMP"
+}
+trap cleanup EXIT
+
+fail() {
+  echo "FAIL: $*"
+  FAILS=$((FAILS + 1))
+}
+ok() { echo "ok: $* (${SECONDS}s)"; }
+# check WHAT COMMAND...: ok if COMMAND succeeds, else a failure naming WHAT.
+check() {
+  local what=$1
+  shift
+  if "$@"; then ok "$what"; else fail "$what"; fi
+}
+
+# The stand-ins, under a build folder of their own (IAC_BUILD_DIR).
+export IAC_BUILD_DIR=$TMP/build
+mkdir -p "$IAC_BUILD_DIR/services/runner"
+ln -s "$(realpath "$RUNNER")" "$IAC_BUILD_DIR/services/runner/iac-run"
+cat >"$TMP/fake" <<'EOF'
+#!/usr/bin/env bash
+# A stand-in service: logs its command line and environment, reports ready,
+# records (recorder) or steps (world bridge), stops on SIGTERM.
+name=$(basename "$0")
+echo "argv: $*"
+echo "env: CYCLONEDDS_URI=$CYCLONEDDS_URI"
+out="" steps=0 prev=""
+for a in "$@"; do
+  [[ $prev == --out ]] && out=$a
+  [[ $prev == --config ]] && steps=$(sed -n 's/^  "steps": \([0-9]*\).*/\1/p' "$a")
+  prev=$a
+done
+[[ "${FAKE_FAIL:-}" == "$name" ]] && { echo "iac-x: error: steps: bad"; exit 2; }
+if [[ "${FAKE_STUBBORN:-}" == "$name" ]]; then trap '' TERM; else trap 'echo "state ready -> stopping (step 0)"; exit 0' TERM; fi
+sleep 0.2
+echo "state starting -> ready (step 0)"
+if [[ $name == iac-world-bridge ]]; then
+  echo "state ready -> running (step 0)"
+  for ((i = 1; i <= steps; i++)); do
+    echo "step $i"
+    sleep 0.01
+  done
+  echo "state running -> done (step $steps)"
+  exit 0
+fi
+while :; do
+  [[ -n $out ]] && echo '{"topic":"x"}' >>"$out"
+  sleep 0.1
+done
+EOF
+chmod +x "$TMP/fake"
+for s in recorder:iac-recorder predictor:iac-predictor assessor:iac-assessor \
+  selector:iac-selector world_bridge:iac-world-bridge; do
+  mkdir -p "$IAC_BUILD_DIR/services/${s%%:*}"
+  cp "$TMP/fake" "$IAC_BUILD_DIR/services/${s%%:*}/${s#*:}"
+done
+OUT=$TMP/out
+
+# up: every service starts, with the loopback XML, and reports ready.
+if "$STACK" up --out "$OUT" --domain 201 --run-id fake-1 --set steps=100000 >"$TMP/up.log" 2>&1; then
+  ok "up"
+else
+  fail "up failed: $(cat "$TMP/up.log")"
+fi
+xml=$ROOT/deploy/cyclonedds-loopback.xml
+for s in recorder predictor assessor selector world_bridge; do
+  log=$OUT/logs/$s.log
+  grep -q "env: CYCLONEDDS_URI=file://$xml$" "$log" || fail "$s: CYCLONEDDS_URI is not the loopback XML"
+  grep -q -- "--dds-config $xml " "$log" || fail "$s: --dds-config is not the loopback XML"
+  grep -q -- "--domain 201 --run-id fake-1 " "$log" || fail "$s: not given the domain and run id"
+done
+grep -q -- "--out $OUT/fake-1.jsonl" "$OUT/logs/recorder.log" || fail "the recorder is not told to write into $OUT"
+[[ $(grep -c '"steps": 100000' "$OUT/experiment.json") == 1 ]] || fail "--set did not reach $OUT/experiment.json"
+
+# status: five alive; logs: one service's log.
+if "$STACK" status --out "$OUT" >"$TMP/status.log" 2>&1 &&
+  [[ $(grep -c ' alive ' "$TMP/status.log") == 5 ]]; then
+  ok "status shows five services alive"
+else
+  fail "status: $(cat "$TMP/status.log")"
+fi
+"$STACK" logs --out "$OUT" -n 50 selector | grep -q 'state starting -> ready' || fail "logs selector"
+
+# A second up on the same folder is refused.
+if "$STACK" up --out "$OUT" >"$TMP/up2.log" 2>&1; then
+  fail "a second up was accepted"
+else
+  check "a second up is refused" grep -q 'already running' "$TMP/up2.log"
+fi
+
+# down: every process ends, the recorder last.
+"$STACK" down --out "$OUT" >"$TMP/down.log" 2>&1 || fail "down: $(cat "$TMP/down.log")"
+if "$STACK" status --out "$OUT" >"$TMP/status2.log" 2>&1; then
+  fail "status succeeds after down"
+fi
+check "down stops all five" test "$(grep -c 'dead: exit 0' "$TMP/status2.log")" = 5
+[[ $(tail -n 1 "$TMP/down.log") == *"recorder: stopped"* ]] || fail "the recorder was not stopped last: $(cat "$TMP/down.log")"
+
+# run: up, the world bridge's steps, down, summary.
+if "$STACK" run --out "$OUT" --domain 201 --set steps=100 --grace 1 --drain 1 >"$TMP/run.log" 2>&1; then
+  ok "run"
+else
+  fail "run failed: $(cat "$TMP/run.log")"
+fi
+python3 - "$OUT/summary.json" <<'PY' || fail "summary.json: $(cat "$OUT/summary.json" 2>&1)"
+import json, sys
+s = json.load(open(sys.argv[1]))
+assert s["status"] == "ok", s
+assert s["steps_configured"] == 100 and s["last_step_reported"] == 100, s
+assert s["recording_bytes"] and s["recording_bytes"] > 0, s
+assert s["exit_status"]["world_bridge"] == 0, s
+PY
+[[ -s "$OUT/summary.txt" ]] || fail "no summary.txt"
+"$STACK" status --out "$OUT" 2>/dev/null | grep -q ' alive ' && fail "services left alive after run"
+
+# A service that fails at start is named, and nothing is left running.
+if FAKE_FAIL=iac-assessor "$STACK" up --out "$OUT" >"$TMP/bad.log" 2>&1; then
+  fail "up succeeded with a failing assessor"
+else
+  check "a failing service is named" grep -q 'service assessor did not come up: exited with status 2' "$TMP/bad.log"
+  check "with the end of its log" grep -q 'steps: bad' "$TMP/bad.log"
+fi
+"$STACK" status --out "$OUT" 2>/dev/null | grep -q ' alive ' && fail "services left alive after a failed up"
+
+# A bad config is refused before anything starts.
+if "$STACK" up --out "$OUT" --set policy.epsilon=7 >"$TMP/cfg.log" 2>&1; then
+  fail "a bad --set was accepted"
+else
+  check "a bad config is refused, naming the field" grep -q 'policy.epsilon' "$TMP/cfg.log"
+fi
+
+# A service that ignores SIGTERM gets SIGKILL after the grace period.
+FAKE_STUBBORN=iac-predictor "$STACK" up --out "$OUT" --set steps=100000 >/dev/null 2>&1 || fail "up (stubborn)"
+"$STACK" down --out "$OUT" --grace 1 >"$TMP/kill.log" 2>&1 || true
+check "SIGKILL after the grace period" grep -q 'predictor: still running 1s after SIGTERM, sending SIGKILL' "$TMP/kill.log"
+check "reported as killed" grep -q 'predictor: stopped (killed by signal 9' "$TMP/kill.log"
+
+# A stale PID file whose number now belongs to another program: that
+# program is neither counted as the service nor signalled.
+sleep 60 &
+other=$!
+echo "$other" >"$OUT/pids/selector.pid"
+rm -f "$OUT/rc/selector"
+"$STACK" status --out "$OUT" 2>/dev/null | grep -q '^selector .* alive ' && fail "a foreign PID counts as the selector"
+"$STACK" down --out "$OUT" --grace 1 >/dev/null 2>&1 || true
+check "a foreign PID is not signalled" kill -0 "$other"
+kill "$other" 2>/dev/null || true
+
+if ((FAILS)); then
+  echo "$FAILS check(s) failed; the launcher's output:"
+  for f in "$TMP"/*.log; do
+    echo "== $(basename "$f")"
+    cat "$f"
+  done
+  exit 1
+fi
+echo "all launcher checks passed"
