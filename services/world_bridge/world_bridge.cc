@@ -1,5 +1,7 @@
 #include "services/world_bridge/world_bridge.h"
 
+#include <chrono>
+
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
@@ -75,6 +77,7 @@ void WorldBridge::MaybeStart() {
     return;
   }
   spdlog::info("every service of the stack is ready: starting the run");
+  run_start_ = std::chrono::steady_clock::now();
   PublishSensors();
 }
 
@@ -126,7 +129,14 @@ void WorldBridge::TakeCommands() {
     ++t_;
     set_step(t_);
     PublishSensors();
-    if (t_ == steps_) SetState("done");
+    if (t_ == steps_) {
+      const double secs =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start_).count();
+      // deploy/bench-stack reads this line.
+      spdlog::info("run complete: {} steps in {:.3f} s, {:.1f} steps/s", t_, secs,
+                   secs > 0 ? static_cast<double>(t_) / secs : 0.0);
+      SetState("done");
+    }
   });
 }
 

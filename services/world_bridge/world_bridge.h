@@ -5,6 +5,7 @@
 // the run (publishes S(0)) only once every service of the stack reports ready.
 #pragma once
 
+#include <chrono>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -51,6 +52,7 @@ class WorldBridge final : public dds::Service {
 
   std::map<std::string, std::string> peer_state_;  // role -> its latest state
   bool started_ = false;
+  std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
   std::vector<float> s_, sm_, s_next_;
 };
