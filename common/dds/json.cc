@@ -42,7 +42,10 @@ nlohmann::json ToJson(const iac_msgs_WorldSpec& m) {
 }
 
 nlohmann::json ToJson(const iac_msgs_SensorState& m) {
-  return {{"run_id", View(m.run_id)}, {"step", m.step}, {"values", Floats(m.values)}};
+  return {{"run_id", View(m.run_id)},
+          {"step", m.step},
+          {"values", Floats(m.values)},
+          {"policy_draws", m.policy_draws}};
 }
 
 nlohmann::json ToJson(const iac_msgs_MotorCommand& m) {
@@ -52,7 +55,8 @@ nlohmann::json ToJson(const iac_msgs_MotorCommand& m) {
           {"greedy", m.greedy},
           {"region", m.region},
           {"expected_reward", m.expected_reward},
-          {"progress_age", m.progress_age}};
+          {"progress_age", m.progress_age},
+          {"policy_draws", m.policy_draws}};
 }
 
 nlohmann::json ToJson(const iac_msgs_Transition& m) {

@@ -25,7 +25,7 @@ const std::array<TopicInfo, kTopicCount>& TopicTable() {
       {TopicId::kLearningProgress, "iac/learning_progress", "iac_msgs::LearningProgress",
        {kSelector, kRecorder}},
       {TopicId::kServiceStatus, "iac/service_status", "iac_msgs::ServiceStatus",
-       {kWorldBridge, kRecorder}},
+       {kWorldBridge, kSelector, kRecorder}},
   }};
   return table;
 }
@@ -41,12 +41,12 @@ Qos TopicQos(TopicId id) {
     case TopicId::kWorldSpec:
     case TopicId::kRegionSplit:
       return LatchedQos();
+    case TopicId::kSensorState:  // the latest: where a restarted selector resumes
     case TopicId::kRegionStats:
     case TopicId::kLearningProgress:
       return StateQos();
     case TopicId::kServiceStatus:
       return HeartbeatQos();
-    case TopicId::kSensorState:
     case TopicId::kMotorCommand:
     case TopicId::kTransition:
     case TopicId::kPredictionError:

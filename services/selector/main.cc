@@ -8,7 +8,9 @@ int main(int argc, char** argv) {
       argc, argv, "selector",
       "iac-selector: chooses each MotorCommand with iac::Policy (paper §4.6) over a replica\n"
       "of the region partition (RegionSplit) and the regions' LearningProgress and\n"
-      "RegionStats; in lockstep it decides step t+1 only once step t's results are in.",
+      "RegionStats; in lockstep it decides step t+1 only once step t's results are in.\n"
+      "Started again with the same flags after it died, it resumes the run in progress\n"
+      "where the world waits (policies IAC, MAX and RANDOM; docs/architecture.md).",
       [&](CLI::App& app) {
         app.add_option("--mode", mode,
                        "lockstep: decide t+1 once step t's progress is in (equals iac-run); "

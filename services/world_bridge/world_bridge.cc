@@ -54,7 +54,17 @@ void WorldBridge::Poll() {
 void WorldBridge::TakeStatus() {
   status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
     if (dds::View(m.run_id) != run_id_) return;  // another run's heartbeat
-    peer_state_[std::string(dds::View(m.role))] = std::string(dds::View(m.state));
+    const std::string role(dds::View(m.role));
+    peer_state_[role] = std::string(dds::View(m.state));
+    auto [pid, fresh] = peer_pid_.try_emplace(std::string(dds::View(m.service)), m.pid);
+    if (!fresh && pid->second != m.pid) {
+      // E.g. a selector that was killed and started again: it resumes from
+      // the latest SensorState, the world just waits for its command.
+      spdlog::info("{} '{}' is a new process (pid {}, was {}), state {}; the world waits for "
+                   "the command of step {}",
+                   role, dds::View(m.service), m.pid, pid->second, dds::View(m.state), t_);
+      pid->second = m.pid;
+    }
   });
 }
 
@@ -88,6 +98,7 @@ void WorldBridge::PublishSensors() {
   m.run_id = dds::Str(run_id_);
   m.step = t_;
   m.values = dds::FloatSeq(s_);
+  m.policy_draws = policy_draws_;
   sensor_writer_.Write(m);
   CountPublished();
 }
@@ -100,6 +111,11 @@ void WorldBridge::TakeCommands() {
       dds::CheckRun(m.run_id, run_id_);
       if (!started_) throw dds::SampleError("the run has not started");
       if (t_ >= steps_) throw dds::SampleError("the run is over");
+      if (m.step < t_) {
+        throw dds::SampleError("a second command for step " + std::to_string(m.step) +
+                               ", already executed (the world waits for step " +
+                               std::to_string(t_) + ")");
+      }
       if (m.step != t_) {
         throw dds::SampleError("command for step " + std::to_string(m.step) +
                                ", the world waits for step " + std::to_string(t_));
@@ -113,6 +129,7 @@ void WorldBridge::TakeCommands() {
       std::copy(action.begin(), action.end(), sm_.begin());
       std::copy(s_.begin(), s_.end(), sm_.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
       world_->Act(action);
+      policy_draws_ = m.policy_draws;
     } catch (const std::invalid_argument& e) {  // SampleError, or the world's own refusal
       Refuse(TopicId::kMotorCommand, m.step, e.what());
       return;

@@ -3,6 +3,12 @@
 // lockstep executes one MotorCommand per step: on M(t) it acts, then
 // publishes the Transition (SM(t), S(t+1)) and the next SensorState. It starts
 // the run (publishes S(0)) only once every service of the stack reports ready.
+//
+// SensorState is TRANSIENT_LOCAL (the latest kept for late joiners) and
+// echoes the policy_draws of the command just executed: a selector that was
+// killed and started again learns from it which command the world waits for
+// and where its generator was. The world simply keeps waiting meanwhile; a
+// command for a step already executed is refused and counted.
 #pragma once
 
 #include <chrono>
@@ -51,10 +57,12 @@ class WorldBridge final : public dds::Service {
   dds::Reader<iac_msgs_ServiceStatus> status_reader_;
 
   std::map<std::string, std::string> peer_state_;  // role -> its latest state
+  std::map<std::string, std::int32_t> peer_pid_;    // service name -> its process id
   bool started_ = false;
   std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
   std::vector<float> s_, sm_, s_next_;
+  std::uint64_t policy_draws_ = 0;  // of the last command executed
 };
 
 }  // namespace iac::svc
