@@ -2,6 +2,7 @@ add_subdirectory(iac)
 add_subdirectory(worlds)
 add_subdirectory(config)
 add_subdirectory(runner)
+add_subdirectory(analysis)
 # The DDS layer (DESIGN §4, §6): GLOBAL so that services/ and tests/ see the
 # imported Cyclone targets too.
 find_package(CycloneDDS REQUIRED GLOBAL)

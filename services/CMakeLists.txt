@@ -1,4 +1,5 @@
 add_subdirectory(runner)
+add_subdirectory(experiments)
 # The DDS services (DESIGN §4): one library per service, that tests can
 # drive, and a thin main.cc around it.
 foreach(svc world_bridge predictor assessor selector recorder)

@@ -27,6 +27,7 @@ constexpr std::uint32_t kMaxRuns = 1024;
 constexpr std::size_t kMaxSmoothing = 100000;
 constexpr std::size_t kMaxWindow = 100000;
 constexpr std::size_t kMaxCandidates = 1000000;
+constexpr std::size_t kMaxStaleHalflife = 100000000;
 
 [[noreturn]] void Fail(const std::string& field, const std::string& reason) {
   throw ConfigError(field, reason);
@@ -62,6 +63,26 @@ config::Policy::Kind ToProto(PolicyKind k) {
     case PolicyKind::kGlobalProgress: return config::Policy::GLOBAL_PROGRESS;
   }
   Fail("policy.kind", "unknown value " + std::to_string(static_cast<int>(k)));
+}
+
+config::Policy::Selection ToProto(SelectionRule k) {
+  switch (k) {
+    case SelectionRule::kArgmax: return config::Policy::ARGMAX;
+    case SelectionRule::kProportional: return config::Policy::PROPORTIONAL;
+    case SelectionRule::kSoftmax: return config::Policy::SOFTMAX;
+  }
+  Fail("policy.selection", "unknown value " + std::to_string(static_cast<int>(k)));
+}
+
+void FromProto(config::Policy::Selection k, SelectionRule& out) {
+  switch (k) {
+    case config::Policy::SELECTION_UNSPECIFIED: return;
+    case config::Policy::ARGMAX: out = SelectionRule::kArgmax; return;
+    case config::Policy::PROPORTIONAL: out = SelectionRule::kProportional; return;
+    case config::Policy::SOFTMAX: out = SelectionRule::kSoftmax; return;
+    default: break;
+  }
+  Fail("policy.selection", "unknown value " + std::to_string(static_cast<int>(k)));
 }
 
 // Leaves `out` (the struct's default) alone for KIND_UNSPECIFIED.
@@ -424,6 +445,9 @@ config::ExperimentConfig ToProto(const Experiment& e) {
     y.set_progress_weight(e.policy.progress_weight);
     for (const double w : e.policy.sensor_weights) y.add_sensor_weights(w);
     y.set_global_memory(e.policy.global_memory);
+    y.set_selection(ToProto(e.policy.selection));
+    y.set_temperature(e.policy.temperature);
+    y.set_stale_halflife(e.policy.stale_halflife);
   }
   p.set_steps(e.steps);
   p.set_seed(e.seed);
@@ -499,6 +523,11 @@ Experiment FromProto(const config::ExperimentConfig& p) {
     if (y.has_global_memory()) {
       q.global_memory = static_cast<std::size_t>(y.global_memory());
     }
+    FromProto(y.selection(), q.selection);
+    if (y.has_temperature()) q.temperature = y.temperature();
+    if (y.has_stale_halflife()) {
+      q.stale_halflife = static_cast<std::size_t>(y.stale_halflife());
+    }
   }
   if (p.has_steps()) e.steps = p.steps();
   if (p.has_seed()) e.seed = p.seed();
@@ -556,6 +585,13 @@ void Validate(const Experiment& e) {
                                   "], got " + std::to_string(p.candidates));
   }
   if (p.global_memory < 1) Fail("policy.global_memory", "must be at least 1");
+  if (!(p.temperature > 0.0)) {
+    Fail("policy.temperature", "must be > 0, got " + Fmt(p.temperature));
+  }
+  if (p.stale_halflife > kMaxStaleHalflife) {
+    Fail("policy.stale_halflife", "must be at most " + std::to_string(kMaxStaleHalflife) +
+                                      ", got " + std::to_string(p.stale_halflife));
+  }
 
   // Both worlds' parameters are checked, whichever world runs.
   const auto toy = Construct<ToyRoom>(e.toy_room, "toy_room",

@@ -49,10 +49,10 @@ inline bool operator==(const ProgressParams& a, const ProgressParams& b) {
   return std::tie(s1, w1) == std::tie(s2, w2);
 }
 inline bool operator==(const PolicyParams& a, const PolicyParams& b) {
-  const auto& [k1, e1, c1, ab1, pw1, sw1, gm1] = a;
-  const auto& [k2, e2, c2, ab2, pw2, sw2, gm2] = b;
-  return std::tie(k1, e1, c1, ab1, pw1, sw1, gm1) ==
-         std::tie(k2, e2, c2, ab2, pw2, sw2, gm2);
+  const auto& [k1, e1, c1, ab1, pw1, sw1, gm1, sl1, t1, h1] = a;
+  const auto& [k2, e2, c2, ab2, pw2, sw2, gm2, sl2, t2, h2] = b;
+  return std::tie(k1, e1, c1, ab1, pw1, sw1, gm1, sl1, t1, h1) ==
+         std::tie(k2, e2, c2, ab2, pw2, sw2, gm2, sl2, t2, h2);
 }
 inline bool operator==(const ToyRoomParams& a, const ToyRoomParams& b) {
   const auto& [u1, m1, s1, t1, n1] = a;

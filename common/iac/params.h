@@ -50,6 +50,14 @@ enum class PolicyKind {
   kGlobalProgress,  // group 2 of §3: progress of one global error curve
 };
 
+// How a candidate is picked from the candidates' values (the study's
+// selection rules; the paper takes the maximum).
+enum class SelectionRule {
+  kArgmax,        // the paper's: the candidate of highest value, ties at random
+  kProportional,  // a candidate with probability ∝ max(value, 0); uniform if all ≤ 0
+  kSoftmax,       // a candidate with probability ∝ exp(value / temperature)
+};
+
 struct PolicyParams {
   PolicyKind kind = PolicyKind::kIac;
   // ε-greedy: probability of a uniform random action instead (§4.6: 0.35).
@@ -65,6 +73,13 @@ struct PolicyParams {
   // Group 2's memory of recent (SM, e) pairs from which it predicts a
   // candidate's error (nearest neighbour among them).
   std::size_t global_memory = 250;
+  // How a greedy step picks among the candidates (argmax as in the paper).
+  SelectionRule selection = SelectionRule::kArgmax;
+  // Temperature of kSoftmax, in the values' units (> 0).
+  double temperature = 0.01;
+  // Stale progress: a region's value is multiplied by 2^(-age / half-life),
+  // age = steps since the policy last chose an action in it. 0 = off (paper).
+  std::size_t stale_halflife = 0;
 };
 
 }  // namespace iac

@@ -1,5 +1,6 @@
 #include "common/iac/policy.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -26,6 +27,7 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
                                 " sensors");
   }
   if (params.global_memory < 1) throw std::invalid_argument("policy.global_memory must be at least 1");
+  if (!(params.temperature > 0.0)) throw std::invalid_argument("policy.temperature must be > 0");
   plain_progress_ = params.kind == PolicyKind::kIac && !params.absolute_progress &&
                     params.progress_weight == 1.0 && params.sensor_weights.empty();
   candidate_.resize(spec.sm_dim());
@@ -40,6 +42,40 @@ double Policy::Value(const RegionValue& v) const {
     r += params_.sensor_weights[i] * v.mean_outcome[i];
   }
   return r;
+}
+
+std::size_t Policy::DrawIndex(std::span<const double> values, SelectionRule rule,
+                              double temperature, Rng& rng) {
+  const std::size_t n = values.size();
+  if (n == 0) throw std::invalid_argument("DrawIndex: no candidate");
+  double total = 0.0;
+  double top = -std::numeric_limits<double>::infinity();
+  for (double v : values) top = std::max(top, v);
+  auto weight = [&](double v) {
+    return rule == SelectionRule::kSoftmax ? std::exp((v - top) / temperature) : std::max(v, 0.0);
+  };
+  for (double v : values) total += weight(v);
+  const double u = rng.Uniform();
+  if (!(total > 0.0)) return std::min(n - 1, static_cast<std::size_t>(u * static_cast<double>(n)));
+  const double target = u * total;
+  double acc = 0.0;
+  std::size_t last_positive = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = weight(values[i]);
+    if (w <= 0.0) continue;
+    last_positive = i;
+    acc += w;
+    if (target < acc) return i;
+  }
+  return last_positive;  // rounding: target == total
+}
+
+double Policy::StaleFactor(RegionId id) {
+  if (id >= last_visit_.size()) last_visit_.resize(static_cast<std::size_t>(id) + 1, UINT64_MAX);
+  std::uint64_t& last = last_visit_[id];
+  if (last == UINT64_MAX) last = clock_;  // first seen: a split made it at the last step
+  const double age = static_cast<double>(clock_ - last);
+  return std::exp2(-age / static_cast<double>(params_.stale_halflife));
 }
 
 double Policy::GlobalValue(std::span<const float> sm) const {
@@ -68,6 +104,9 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
   std::copy(s.begin(), s.end(), candidate_.begin() + static_cast<std::ptrdiff_t>(md));
   const std::span<float> m(candidate_.data(), md);
 
+  ++clock_;
+  const bool stale = params_.stale_halflife > 0 && params_.kind != PolicyKind::kGlobalProgress &&
+                     params_.kind != PolicyKind::kRandom;
   const bool random = params_.kind == PolicyKind::kRandom || rng_.Bernoulli(params_.epsilon);
   if (random) {
     sampler_.Sample(rng_, m);
@@ -75,6 +114,34 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
     out.greedy = false;
     out.region = partition.Locate(candidate_);
     out.expected_reward = 0.0;
+    if (stale) {
+      StaleFactor(out.region);
+      last_visit_[out.region] = clock_;
+    }
+    return;
+  }
+  if (params_.selection != SelectionRule::kArgmax) {
+    const std::size_t k = params_.candidates;
+    all_motors_.resize(k * md);
+    all_values_.resize(k);
+    all_regions_.resize(k);
+    for (std::size_t c = 0; c < k; ++c) {
+      sampler_.Sample(rng_, m);
+      const RegionId region = partition.Locate(candidate_);
+      double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
+                                                             : Value(values.at(region));
+      if (stale) v *= StaleFactor(region);
+      all_values_[c] = v;
+      all_regions_[c] = region;
+      std::copy(m.begin(), m.end(), all_motors_.begin() + static_cast<std::ptrdiff_t>(c * md));
+    }
+    const std::size_t pick = DrawIndex(all_values_, params_.selection, params_.temperature, rng_);
+    std::copy_n(all_motors_.begin() + static_cast<std::ptrdiff_t>(pick * md), md,
+                out.action.begin());
+    out.greedy = true;
+    out.region = all_regions_[pick];
+    out.expected_reward = all_values_[pick];
+    if (stale) last_visit_[out.region] = clock_;
     return;
   }
   double best_value = -std::numeric_limits<double>::infinity();
@@ -83,8 +150,9 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
   for (std::size_t c = 0; c < params_.candidates; ++c) {
     sampler_.Sample(rng_, m);
     const RegionId region = partition.Locate(candidate_);
-    const double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
-                                                                 : Value(values.at(region));
+    double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
+                                                           : Value(values.at(region));
+    if (stale) v *= StaleFactor(region);
     // Ties are broken uniformly at random by reservoir sampling: the j-th
     // equal candidate replaces the kept one with probability 1/j.
     if (v > best_value) {
@@ -103,6 +171,7 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
   out.greedy = true;
   out.region = best_region;
   out.expected_reward = best_value;
+  if (stale) last_visit_[out.region] = clock_;
 }
 
 void Policy::Observe(std::span<const float> sm, double error) {

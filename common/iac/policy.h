@@ -44,8 +44,17 @@ class Policy {
   const PolicyParams& params() const { return params_; }
   Rng& rng() { return rng_; }
 
+  // The index a non-argmax rule draws from candidate values `values` (not
+  // empty): kProportional with probability max(v, 0) / Σ max(v, 0) (uniform
+  // when every value is ≤ 0), kSoftmax with probability ∝ exp(v / temperature).
+  // One Uniform() draw. kArgmax is handled by Choose (ties at random).
+  static std::size_t DrawIndex(std::span<const double> values, SelectionRule rule,
+                               double temperature, Rng& rng);
+
  private:
   double Value(const RegionValue& v) const;
+  // 2^(-age / stale_halflife) for region `id`; registers unseen regions.
+  double StaleFactor(RegionId id);
   double GlobalValue(std::span<const float> sm) const;
 
   PolicyParams params_;
@@ -61,6 +70,13 @@ class Policy {
   std::vector<float> memory_sm_;
   std::vector<double> memory_error_;
   std::size_t memory_next_ = 0;
+  // Non-argmax rules: every candidate's motors and value.
+  std::vector<float> all_motors_;
+  std::vector<double> all_values_;
+  std::vector<RegionId> all_regions_;
+  // Stale progress: the step at which the policy last chose in each region.
+  std::uint64_t clock_ = 0;
+  std::vector<std::uint64_t> last_visit_;
 };
 
 }  // namespace iac

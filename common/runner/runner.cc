@@ -39,6 +39,8 @@ RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
   double error_sum = 0.0;
   std::uint64_t error_n = 0;
   const auto t0 = std::chrono::steady_clock::now();
+  const bool evaluate = eval_period_ > 0 && evaluator_;
+  if (evaluate) evaluator_(0, *learner_);
   for (std::uint64_t t = 0; t < steps; ++t) {
     const auto now = world_->sensors();
     std::copy(now.begin(), now.end(), s.begin());
@@ -73,6 +75,7 @@ RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
       sink->OnStep(row);
       if (r.split) sink->OnSplit(*r.split);
     }
+    if (evaluate && (t + 1) % eval_period_ == 0) evaluator_(t + 1, *learner_);
     if (progress) progress->fetch_add(1, std::memory_order_relaxed);
   }
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -65,6 +65,15 @@ class Runner {
   // Runs `config.steps` steps, feeding `sink` if not null.
   RunStats Run(TraceSink* sink, std::atomic<std::uint64_t>* progress = nullptr);
 
+  // Calls `fn(actions_done, learner)` before the first step and after every
+  // `period` actions (the frozen learner of §6.5's generalisation test: `fn`
+  // must not change it). period 0 or an empty fn: off.
+  using Evaluator = std::function<void(std::uint64_t, const Learner&)>;
+  void SetEvaluator(std::uint64_t period, Evaluator fn) {
+    eval_period_ = period;
+    evaluator_ = std::move(fn);
+  }
+
   const Learner& learner() const { return *learner_; }
   World& world() { return *world_; }
 
@@ -74,6 +83,8 @@ class Runner {
   std::unique_ptr<World> world_;
   std::unique_ptr<Learner> learner_;
   std::unique_ptr<Policy> policy_;
+  std::uint64_t eval_period_ = 0;
+  Evaluator evaluator_;
 };
 
 // Writes trace.csv and splits.csv into a folder (created if missing).
