@@ -7,6 +7,8 @@
 #                               (plus once more under AddressSanitizer and UBSan)
 #   deploy/bootstrap.sh bench   install, build (Release) and run the benchmarks
 #   deploy/bootstrap.sh build   install and build only
+#   deploy/bootstrap.sh experiment toy-room|playground|study [--quick]
+#                               the paper's experiments and the study (docs/experiments.md)
 # Everything is incremental: a second call with nothing changed is quick.
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
@@ -88,13 +90,18 @@ PY
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir build-asan --output-on-failure -j "$JOBS"
     ;;
+  experiment)
+    install_deps
+    build build
+    deploy/experiment "$@"
+    ;;
   bench)
     install_deps
     build build-release --target iac_bench -DCMAKE_BUILD_TYPE=Release
     ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
     ;;
   *)
-    echo "usage: $0 {main|runner|test|bench|build}" >&2
+    echo "usage: $0 {main|runner|test|bench|build|experiment}" >&2
     exit 2
     ;;
 esac

@@ -84,11 +84,19 @@ Shift ClassifyShift(std::span<const int> zones, double unlearnable_share, const 
       }
     }
   }
+  long run = 0;
+  for (std::size_t w = 0; w < shares.size() && s.first_f3 >= 0; ++w) {
+    if ((w + 1) * rule.window > zones.size()) break;
+    if (static_cast<long>(w) <= s.first_f3) continue;
+    run = shares[w][1] >= rule.focus ? run + 1 : 0;
+    s.longest_f2_run = std::max(s.longest_f2_run, run);
+  }
   std::size_t f1 = 0, n = 0;
   for (std::size_t t = rule.window; t < zones.size(); ++t, ++n) f1 += zones[t] == 0;
   s.f1_share = n ? static_cast<double>(f1) / static_cast<double>(n) : 0.0;
   s.f1_avoided = !s.f1_focused && n > 0 && s.f1_share < rule.f1_ratio * unlearnable_share;
   s.shift = s.first_focus == 2 && s.first_f2_after_f3 >= 0 && s.f1_avoided;
+  s.sustained = s.shift && s.longest_f2_run >= 2;
   return s;
 }
 

@@ -60,6 +60,10 @@ struct Shift {
   double f1_share = 0.0;          // f1's share from step `window` on
   bool f1_avoided = false;
   bool shift = false;             // the whole criterion
+  // Longest run of consecutive f2-focused windows after the first f3 focus,
+  // and the stricter reading: the shift with that run at least 2 windows.
+  long longest_f2_run = 0;
+  bool sustained = false;
 };
 Shift ClassifyShift(std::span<const int> zones, double unlearnable_share, const ShiftRule& rule = {});
 

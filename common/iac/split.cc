@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numeric>
 
 namespace iac {
@@ -42,13 +43,25 @@ CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child, SplitSc
   scratch.order.resize(n);
   std::vector<double> left(sd);
   for (std::uint32_t j = 0; j < block.sm_dim(); ++j) {
-    std::iota(scratch.order.begin(), scratch.order.end(), 0u);
     const float* base = block.data() + j;
     const std::size_t stride = block.stride();
-    std::sort(scratch.order.begin(), scratch.order.end(), [&](std::uint32_t a, std::uint32_t b) {
-      const float xa = base[a * stride], xb = base[b * stride];
-      return xa < xb || (xa == xb && a < b);
-    });
+    // Sorts by (value, row) with one 64-bit key per row, value bits mapped to
+    // an unsigned order (−0 taken as +0, so equal floats tie and go by row):
+    // the same order as comparing (value, row), several times faster than an
+    // indirect comparator.
+    scratch.keys.resize(n);
+    for (std::uint32_t i = 0; i < n; ++i) {
+      float x = base[i * stride];
+      if (x == 0.0f) x = 0.0f;
+      std::uint32_t u;
+      std::memcpy(&u, &x, sizeof u);
+      u = (u & 0x80000000u) ? ~u : (u | 0x80000000u);
+      scratch.keys[i] = (static_cast<std::uint64_t>(u) << 32) | i;
+    }
+    std::sort(scratch.keys.begin(), scratch.keys.end());
+    for (std::size_t i = 0; i < n; ++i) {
+      scratch.order[i] = static_cast<std::uint32_t>(scratch.keys[i] & 0xFFFFFFFFu);
+    }
     std::fill(left.begin(), left.end(), 0.0);
     double left_sq = 0.0;
     for (std::size_t i = 0; i + 1 < n; ++i) {

@@ -26,6 +26,7 @@ struct CutChoice {
 // between calls to avoid allocation; any empty object will do.
 struct SplitScratch {
   std::vector<std::uint32_t> order;
+  std::vector<std::uint64_t> keys;  // (value bits, row) sort keys
   std::vector<double> centred;  // S(t+1) rows minus their mean
   std::vector<double> prefix;   // running sum of the sorted rows' S(t+1)
 };

@@ -208,7 +208,7 @@ struct ToySummary {
   std::vector<std::vector<double>> level_t;  // per level: steps of the runs that reached it
   std::vector<double> final_mse;
   std::vector<double> mean_curve;            // mean MSE per evaluation
-  double shift = 0, f1 = 0, f2 = 0, f3 = 0;  // shares (after the first shift window)
+  double shift = 0, sustained = 0, f1 = 0, f2 = 0, f3 = 0;  // shares (after the first shift window)
   std::vector<std::array<double, 3>> shares_over_time;  // mean per 1000-step window
   double seconds = 0;
 };
@@ -222,7 +222,7 @@ ToySummary SummariseToy(const std::string& name, const std::vector<RunRecord>& r
   std::size_t evals = 0;
   for (const auto& r : recs) evals = std::max(evals, r.mse.size());
   s.mean_curve.assign(evals, 0.0);
-  double shifts = 0;
+  double shifts = 0, sustained = 0;
   std::array<double, 3> share{0, 0, 0};
   std::size_t counted = 0;
   const std::size_t tw = 1000;
@@ -247,6 +247,7 @@ ToySummary SummariseToy(const std::string& name, const std::vector<RunRecord>& r
     }
     const auto sh = analysis::ClassifyShift(r.zone, unlearnable, rules.shift);
     shifts += sh.shift;
+    sustained += sh.sustained;
     for (std::size_t t = rules.shift.window; t < r.zone.size(); ++t, ++counted) {
       share[static_cast<std::size_t>(r.zone[t])] += 1;
     }
@@ -257,6 +258,7 @@ ToySummary SummariseToy(const std::string& name, const std::vector<RunRecord>& r
     }
   }
   s.shift = recs.empty() ? 0 : shifts / static_cast<double>(recs.size());
+  s.sustained = recs.empty() ? 0 : sustained / static_cast<double>(recs.size());
   if (counted) {
     s.f1 = share[0] / static_cast<double>(counted);
     s.f2 = share[1] / static_cast<double>(counted);
@@ -280,6 +282,7 @@ Json ToyJson(const ToySummary& s, const ToyRules& rules) {
   j["steps_to_mse"] = levels;
   j["final_mse"] = stat(s.final_mse, s.runs);
   j["shift_share"] = s.shift;
+  j["sustained_shift_share"] = s.sustained;
   j["zone_share_after_first_window"] = {s.f1, s.f2, s.f3};
   Json over = Json::array();
   for (const auto& w : s.shares_over_time) over.push_back({w[0], w[1], w[2]});
@@ -330,7 +333,7 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
   zones << "policy,seed,window_begin,f1,f2,f3\n";
   std::ofstream runs_csv(o.out / "runs.csv");
   runs_csv << "policy,seed,plateau_step,plateau_mse,paper_rule_step,paper_rule_mse,final_mse,shift,"
-              "first_focus,f1_share\n";
+              "sustained_shift,first_focus,f1_share\n";
   for (const std::string& policy : o.policies) {
     Experiment cfg = base;
     cfg = Resolve(o, {"world=toy_room", "steps=" + std::to_string(o.steps), "policy.kind=" + policy});
@@ -370,7 +373,7 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
                << (p.found ? F(p.mse, 6) : "") << ','
                << (q.found ? std::to_string(q.index * period) : "") << ','
                << (q.found ? F(q.mse, 6) : "") << ',' << F(r.mse.back(), 6) << ','
-               << sh.shift << ',' << sh.first_focus << ',' << F(sh.f1_share, 4) << '\n';
+               << sh.shift << ',' << sh.sustained << ',' << sh.first_focus << ',' << F(sh.f1_share, 4) << '\n';
     }
     Json j = ToyJson(s, rules);
     j["wall_seconds"] = wall;
@@ -414,11 +417,12 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
        << F(MseAt(s, o.steps, period), 3) << " |\n";
   }
   md << "\nTime share per zone (f1/f2/f3), mean over runs, in 1000-step windows (every other window shown), and the f3 → f2 shift:\n\n";
-  md << "| policy | f1/f2/f3 after step 500 | runs with f3 → f2, f1 avoided | f1/f2/f3 per window 0-1k, 2-3k, 4-5k, ... |\n|---|---|---|---|\n";
+  md << "| policy | f1/f2/f3 after step 500 | runs with f3 → f2, f1 avoided | the same, f2 focus ≥ 2 windows | f1/f2/f3 per window 0-1k, 2-3k, 4-5k, ... |\n|---|---|---|---|---|\n";
   for (const auto& [name, s] : sums) {
     char b[64];
     std::snprintf(b, sizeof b, "%.2f/%.2f/%.2f", s.f1, s.f2, s.f3);
-    md << "| " << name << " | " << b << " | " << Pct(s.shift) << " | " << ZoneSharesText(s) << " |\n";
+    md << "| " << name << " | " << b << " | " << Pct(s.shift) << " | " << Pct(s.sustained) << " | "
+       << ZoneSharesText(s) << " |\n";
   }
   md << "\nCPU seconds per policy (sum over runs): ";
   for (const auto& [name, s] : sums) md << name << " " << F(s.seconds, 3) << "  ";
@@ -639,22 +643,26 @@ std::vector<Setting> Settings() {
   add("selection", "softmax T=0.01", {"policy.selection=SOFTMAX", "policy.temperature=0.01"});
   for (const char* e : {"0.05", "0.15", "0.6"}) add("epsilon", std::string("eps=") + e, {std::string("policy.epsilon=") + e});
   for (int h : {100, 1000}) add("stale", "stale half-life=" + std::to_string(h), {"policy.stale_halflife=" + std::to_string(h)});
-  // Combinations.
-  add("combined", "theta=100 tau=50 min_child=50",
-      {"progress.smoothing=100", "progress.window=50", "regions.min_child_size=50"});
-  add("combined", "theta=100 tau=50 min_child=50 eps=0.15",
-      {"progress.smoothing=100", "progress.window=50", "regions.min_child_size=50", "policy.epsilon=0.15"});
-  add("combined", "theta=100 tau=50 min_child=50 softmax T=0.001",
-      {"progress.smoothing=100", "progress.window=50", "regions.min_child_size=50",
-       "policy.selection=SOFTMAX", "policy.temperature=0.001"});
-  add("combined", "theta=100 tau=50 min_child=50 stale=1000",
-      {"progress.smoothing=100", "progress.window=50", "regions.min_child_size=50", "policy.stale_halflife=1000"});
-  add("combined", "theta=200 tau=100 min_child=50 LWR",
-      {"progress.smoothing=200", "progress.window=100", "regions.min_child_size=50",
-       "expert.kind=LWR", "expert.k=10"});
+  // Combinations (the last is the preset services/experiments/presets/toy-shift.json).
+  const std::vector<std::string> th100{"progress.smoothing=100", "progress.window=50"};
+  const std::vector<std::string> th200{"progress.smoothing=200", "progress.window=100"};
+  auto with = [](std::vector<std::string> a, std::vector<std::string> b) {
+    a.insert(a.end(), b.begin(), b.end());
+    return a;
+  };
+  add("combined", "theta=100 tau=50 eps=0.15", with(th100, {"policy.epsilon=0.15"}));
+  add("combined", "theta=100 tau=50 min_child=50", with(th100, {"regions.min_child_size=50"}));
+  add("combined", "theta=200 tau=100 eps=0.15 min_child=50", with(th200, {"policy.epsilon=0.15", "regions.min_child_size=50"}));
+  add("combined", "theta=200 tau=100 eps=0.15 stale=1000", with(th200, {"policy.epsilon=0.15", "policy.stale_halflife=1000"}));
+  add("combined", "theta=200 tau=100 eps=0.15 softmax T=0.001",
+      with(th200, {"policy.epsilon=0.15", "policy.selection=SOFTMAX", "policy.temperature=0.001"}));
+  add("combined", "theta=200 tau=100 eps=0.05", with(th200, {"policy.epsilon=0.05"}));
+  add("combined", "theta=200 tau=100 eps=0.15 (preset toy-shift)", with(th200, {"policy.epsilon=0.15"}));
   // World sweeps, declared up front: the paper's algorithm on other worlds.
   for (const char* u : {"0.5", "0.65", "0.8"}) {
     add("world: toy room", std::string("unlearnable share=") + u, {std::string("toy_room.unlearnable_share=") + u}, true, false);
+    add("world: toy room", std::string("toy-shift, unlearnable share=") + u,
+        with(with(th200, {"policy.epsilon=0.15"}), {std::string("toy_room.unlearnable_share=") + u}), true, false);
   }
   for (const char* g : {"0.1", "0.2"}) {
     add("world: playground", std::string("gaze radius=") + g, {std::string("playground.gaze_radius=") + g}, false, true);
@@ -682,8 +690,8 @@ int Study(const StudyOptions& o) {
   results["playground_runs"] = o.playground_runs;
   results["playground_steps"] = o.playground_steps;
   std::ostringstream toy_md, play_md;
-  toy_md << "| group | setting | f3 → f2, f1 avoided | f1/f2/f3 after 500 | f1/f2/f3 per 2000 steps | f2 MSE t=2000: setting / RANDOM | t=5000 | t=" << o.toy_steps
-         << " | steps to MSE ≤ 0.01: setting / RANDOM |\n|---|---|---|---|---|---|---|---|---|\n";
+  toy_md << "| group | setting | f3 → f2, f1 avoided | sustained | f1/f2/f3 after 500 | f1/f2/f3 per 2000 steps | f2 MSE t=2000: setting / RANDOM | t=5000 | t=" << o.toy_steps
+         << " | steps to MSE ≤ 0.005 (runs reaching it): setting / RANDOM |\n|---|---|---|---|---|---|---|---|---|---|\n";
   play_md << "| group | setting | peaks | (2) | (3) | (4) | (5) | (6) | (7) | (8) | (9) | structure | regions |\n"
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   const auto total0 = std::chrono::steady_clock::now();
@@ -724,8 +732,8 @@ int Study(const StudyOptions& o) {
       js["toy_room_random"] = ToyJson(r, rules);
       char b3[64];
       std::snprintf(b3, sizeof b3, "%.2f/%.2f/%.2f", s.f1, s.f2, s.f3);
-      const std::size_t l01 = 1;  // the 0.01 level
-      toy_md << "| " << st.group << " | " << st.name << " | " << Pct(s.shift) << " | " << b3 << " | "
+      const std::size_t l01 = 1;  // the 0.005 level
+      toy_md << "| " << st.group << " | " << st.name << " | " << Pct(s.shift) << " | " << Pct(s.sustained) << " | " << b3 << " | "
              << ZoneSharesText(s, 2) << " | " << F(MseAt(s, 2000, period), 3) << " / " << F(MseAt(r, 2000, period), 3)
              << " | " << F(MseAt(s, 5000, period), 3) << " / " << F(MseAt(r, 5000, period), 3) << " | "
              << F(MseAt(s, o.toy_steps, period), 3) << " / " << F(MseAt(r, o.toy_steps, period), 3) << " | "
@@ -814,7 +822,16 @@ int Analyse(const fs::path& dir) {
     }
   }
   if (zone >= 0) {
-    const auto s = analysis::ClassifyShift(r.zone, 1.0 / 3.0);
+    double u = ToyRoomParams{}.unlearnable_share;
+    if (std::ifstream sj(dir / "summary.json"); sj) {
+      try {
+        const Json j = Json::parse(sj);
+        u = j.at("config").at("toy_room").at("unlearnable_share").get<double>();
+      } catch (const std::exception&) {
+        // no config in the summary: the default share
+      }
+    }
+    const auto s = analysis::ClassifyShift(r.zone, u);
     Json j{{"steps", r.zone.size()}, {"first_focus", s.first_focus}, {"first_f3_window", s.first_f3},
            {"first_f2_after_f3_window", s.first_f2_after_f3}, {"f1_share", s.f1_share},
            {"f1_avoided", s.f1_avoided}, {"shift", s.shift}};

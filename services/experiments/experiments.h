@@ -52,7 +52,7 @@ struct ToyRules {
   analysis::ShiftRule shift;
   analysis::PlateauRule plateau_relative{10, 0.0025, true};
   analysis::PlateauRule plateau_paper{5, 1e-4, false};
-  std::vector<double> mse_levels{0.02, 0.01, 0.007, 0.005};
+  std::vector<double> mse_levels{0.01, 0.005, 0.003, 0.002};
   std::size_t test_size = 500;
   std::uint64_t test_seed = 1000003;
 };
@@ -68,7 +68,7 @@ struct CommonOptions {
 
 struct ToyRoomOptions : CommonOptions {
   std::uint32_t runs = 100;
-  std::uint64_t steps = 20000;
+  std::uint64_t steps = 15000;
   std::vector<std::string> policies{"IAC", "MAX", "RANDOM", "GLOBAL_PROGRESS"};
 };
 int ToyRoomExperiment(const ToyRoomOptions& o);

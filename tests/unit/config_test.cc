@@ -63,6 +63,9 @@ Experiment NonDefault() {
   e.policy.progress_weight = 0.5;
   e.policy.sensor_weights = {0.0, 1.0 / 3.0, -2.5};
   e.policy.global_memory = 99;
+  e.policy.selection = SelectionRule::kSoftmax;
+  e.policy.temperature = 0.05;
+  e.policy.stale_halflife = 500;
   e.steps = 15000;
   e.seed = std::numeric_limits<std::uint64_t>::max();
   e.runs = 100;
@@ -147,7 +150,10 @@ TEST(ConfigTest, ToJsonPrintsEveryFieldWithDefaults) {
   EXPECT_EQ(j.at("policy").at("candidates"), 100);
   EXPECT_EQ(j.at("policy").at("sensor_weights"), nlohmann::json::array());
   EXPECT_EQ(j.at("policy").at("global_memory"), 250);
-  EXPECT_EQ(j.at("policy").size(), 7u);
+  EXPECT_EQ(j.at("policy").at("selection"), "ARGMAX");
+  EXPECT_EQ(j.at("policy").at("temperature"), 0.01);
+  EXPECT_EQ(j.at("policy").at("stale_halflife"), 0);
+  EXPECT_EQ(j.at("policy").size(), 10u);
   // The largest seed survives as an exact number.
   EXPECT_EQ(nlohmann::json::parse(ToJson(NonDefault())).at("seed").get<std::uint64_t>(),
             std::numeric_limits<std::uint64_t>::max());
@@ -213,6 +219,13 @@ TEST(ConfigTest, RefusesOutOfRangeValues) {
   RefusedOn(R"({"policy":{"candidates":0}})", "policy.candidates");
   RefusedOn(R"({"policy":{"candidates":1000001}})", "policy.candidates");
   RefusedOn(R"({"policy":{"global_memory":0}})", "policy.global_memory");
+  RefusedOn(R"({"policy":{"temperature":0}})", "policy.temperature");
+  RefusedOn(R"({"policy":{"temperature":-1}})", "policy.temperature");
+  RefusedOn(R"({"policy":{"stale_halflife":100000001}})", "policy.stale_halflife");
+  EXPECT_THAT(RefusedOn(R"({"policy":{"selection":"GREEDY"}})", "policy.selection"),
+              HasSubstr("ARGMAX, PROPORTIONAL, SOFTMAX"));
+  EXPECT_EQ(ParseExperimentJson(R"({"policy":{"selection":"PROPORTIONAL"}})").policy.selection,
+            SelectionRule::kProportional);
   RefusedOn(R"({"progress":{"smoothing":100001}})", "progress.smoothing");
   RefusedOn(R"({"progress":{"smoothing":18446744073709551615}})", "progress.smoothing");
   EXPECT_EQ(ParseExperimentJson(R"({"progress":{"smoothing":0}})").progress.smoothing, 0u);
