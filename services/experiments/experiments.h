@@ -80,7 +80,7 @@ struct PlaygroundOptions : CommonOptions {
 int PlaygroundExperiment(const PlaygroundOptions& o);
 
 struct StudyOptions : CommonOptions {
-  std::uint32_t toy_runs = 30, playground_runs = 40;
+  std::uint32_t toy_runs = 50, playground_runs = 50;
   std::uint64_t toy_steps = 10000, playground_steps = 15000;
   std::uint32_t preset_toy_runs = 100, preset_playground_runs = 200;
   std::string only;  // run only settings whose name contains this
