@@ -445,6 +445,9 @@ struct PlaySummary {
   std::vector<double> peaks;
   std::vector<double> flags;  // share of yes per boolean measure (8)
   double structure = 0;
+  // Why structure is missing: the highest value each run's curve reaches,
+  // averaged over the runs (success peaks need 0.15, gaze peaks 0.3).
+  double max_bite_success = 0, max_bash_success = 0, max_gaze_bitable = 0, max_bite = 0;
   std::vector<std::array<double, 3>> kind_over_time;  // per 1500 steps
   double seconds = 0;
   std::vector<analysis::Table1> per_run;
@@ -459,6 +462,12 @@ PlaySummary SummarisePlay(const std::string& name, const std::vector<RunRecord>&
     s.seconds += r.seconds;
     const auto c = analysis::MakeCurves(r.kind, r.gaze, r.bite, r.bash);
     const auto t = analysis::MeasureTable1(analysis::DetectPeaks(c));
+    const double n = static_cast<double>(recs.size());
+    auto top = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+    s.max_bite_success += top(c.bite_success) / n;
+    s.max_bash_success += top(c.bash_success) / n;
+    s.max_gaze_bitable += top(c.gaze_bitable) / n;
+    s.max_bite += top(c.bite) / n;
     s.per_run.push_back(t);
     s.peaks.push_back(static_cast<double>(t.peaks));
     const auto f = analysis::Table1Flags(t);
@@ -480,6 +489,8 @@ Json PlayJson(const PlaySummary& s) {
   const auto names = analysis::Table1Names();
   for (std::size_t i = 0; i < s.flags.size(); ++i) j["yes_share"][names[i + 1]] = s.flags[i];
   j["structure_share"] = s.structure;
+  j["mean_of_run_maxima"] = {{"bite", s.max_bite}, {"gaze_bitable", s.max_gaze_bitable},
+                             {"bite_success", s.max_bite_success}, {"bash_success", s.max_bash_success}};
   Json over = Json::array();
   for (const auto& w : s.kind_over_time) over.push_back({w[0], w[1], w[2]});
   j["kind_share_per_1500_steps"] = over;
@@ -591,6 +602,9 @@ int PlaygroundExperiment(const PlaygroundOptions& o) {
     std::snprintf(b2, sizeof b2, "%.2f/%.2f/%.2f ", w[0], w[1], w[2]);
     md << b2;
   }
+  char mx[256];
+  std::snprintf(mx, sizeof mx, "\n\nHighest value of each run's curve, mean over runs (IAC): bite %.2f, gaze at the bitable object %.2f, successful bite %.3f, successful bash %.3f (peak heights: 0.6, 0.3, 0.15, 0.15)", s.max_bite, s.max_gaze_bitable, s.max_bite_success, s.max_bash_success);
+  md << mx;
   md << "\n\nRegions at the end (IAC): " << MeanStd(regions, 4) << "\n\n";
   char timing[512];
   std::snprintf(timing, sizeof timing,
@@ -656,13 +670,15 @@ std::vector<Setting> Settings() {
   add("combined", "theta=200 tau=100 eps=0.15 stale=1000", with(th200, {"policy.epsilon=0.15", "policy.stale_halflife=1000"}));
   add("combined", "theta=200 tau=100 eps=0.15 softmax T=0.001",
       with(th200, {"policy.epsilon=0.15", "policy.selection=SOFTMAX", "policy.temperature=0.001"}));
-  add("combined", "theta=200 tau=100 eps=0.05", with(th200, {"policy.epsilon=0.05"}));
-  add("combined", "theta=200 tau=100 eps=0.15 (preset toy-shift)", with(th200, {"policy.epsilon=0.15"}));
+  add("combined", "theta=200 tau=100 eps=0.15", with(th200, {"policy.epsilon=0.15"}));
+  add("combined", "theta=200 tau=100 eps=0.05 (preset toy-shift)", with(th200, {"policy.epsilon=0.05"}));
+  add("combined", "theta=200 tau=100 eps=0.05 min_child=50",
+      with(th200, {"policy.epsilon=0.05", "regions.min_child_size=50"}));
   // World sweeps, declared up front: the paper's algorithm on other worlds.
   for (const char* u : {"0.5", "0.65", "0.8"}) {
     add("world: toy room", std::string("unlearnable share=") + u, {std::string("toy_room.unlearnable_share=") + u}, true, false);
     add("world: toy room", std::string("toy-shift, unlearnable share=") + u,
-        with(with(th200, {"policy.epsilon=0.15"}), {std::string("toy_room.unlearnable_share=") + u}), true, false);
+        with(with(th200, {"policy.epsilon=0.05"}), {std::string("toy_room.unlearnable_share=") + u}), true, false);
   }
   for (const char* g : {"0.1", "0.2"}) {
     add("world: playground", std::string("gaze radius=") + g, {std::string("playground.gaze_radius=") + g}, false, true);
@@ -671,6 +687,9 @@ std::vector<Setting> Settings() {
     add("world: playground", std::string("tolerances=") + t,
         {std::string("playground.bite_tolerance=") + t, std::string("playground.bash_tolerance=") + t}, false, true);
   }
+  add("world: playground", "toy-shift, gaze radius=0.2 tolerances=0.25",
+      with(th200, {"policy.epsilon=0.05", "playground.gaze_radius=0.2", "playground.bite_tolerance=0.25",
+                   "playground.bash_tolerance=0.25"}), false, true);
   return v;
 }
 
@@ -692,8 +711,8 @@ int Study(const StudyOptions& o) {
   std::ostringstream toy_md, play_md;
   toy_md << "| group | setting | f3 → f2, f1 avoided | sustained | f1/f2/f3 after 500 | f1/f2/f3 per 2000 steps | f2 MSE t=2000: setting / RANDOM | t=5000 | t=" << o.toy_steps
          << " | steps to MSE ≤ 0.005 (runs reaching it): setting / RANDOM |\n|---|---|---|---|---|---|---|---|---|---|\n";
-  play_md << "| group | setting | peaks | (2) | (3) | (4) | (5) | (6) | (7) | (8) | (9) | structure | regions |\n"
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  play_md << "| group | setting | peaks | (2) | (3) | (4) | (5) | (6) | (7) | (8) | (9) | structure | regions | max bite / gaze bitable / bite success / bash success |\n"
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   const auto total0 = std::chrono::steady_clock::now();
   std::size_t index = 0;
   for (const Setting& st : settings) {
@@ -758,7 +777,10 @@ int Study(const StudyOptions& o) {
       js["playground"]["regions"] = Mean(regions);
       play_md << "| " << st.group << " | " << st.name << " | " << F(Mean(s.peaks), 3);
       for (double f : s.flags) play_md << " | " << Pct(f);
-      play_md << " | " << Pct(s.structure) << " | " << F(Mean(regions), 4) << " |\n";
+      char mx[96];
+      std::snprintf(mx, sizeof mx, "%.2f / %.2f / %.3f / %.3f", s.max_bite, s.max_gaze_bitable,
+                    s.max_bite_success, s.max_bash_success);
+      play_md << " | " << Pct(s.structure) << " | " << F(Mean(regions), 4) << " | " << mx << " |\n";
     }
     results["settings"][st.name] = js;
     // Partial results are kept as the study goes.
