@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The experiment commands end to end at CI size: iac-experiment toy-room,
+# playground and study (one setting), analyse, and the figures when
+# /usr/bin/python3 has matplotlib (skipped otherwise). About 10 s.
+set -euo pipefail
+exe=$1 figures=$2
+out=$(mktemp -d)
+trap 'rm -rf "$out"' EXIT
+"$exe" toy-room --quick --runs 2 --steps 1500 -j 2 -o "$out/toy" >/dev/null
+"$exe" playground --quick --runs 2 --steps 2000 -j 2 -o "$out/play" >/dev/null
+"$exe" study --quick --only "eps=0.6" -j 2 -o "$out/study" >/dev/null
+for f in toy/results.md toy/results.json toy/runs.csv toy/generalisation.csv toy/zone_shares.csv \
+         toy/typical_IAC/trace.csv toy/typical_IAC/splits.csv toy/typical_IAC/generalisation.csv \
+         play/results.md play/runs.csv play/typical/trace.csv play/typical/peaks.csv \
+         study/study.md study/study.json; do
+  [[ -s "$out/$f" ]] || { echo "missing $f"; exit 1; }
+done
+grep -q "eps=0.6" "$out/study/study.md" || { echo "study.md lacks the setting"; exit 1; }
+# 2 runs x 4 policies x 16 evaluations (0, 100, ..., 1500) + header.
+[[ $(wc -l < "$out/toy/generalisation.csv") -eq $((2 * 4 * 16 + 1)) ]] || { echo "generalisation.csv rows"; exit 1; }
+"$exe" analyse "$out/play/typical" >/dev/null
+[[ -s "$out/play/typical/table1.json" ]]
+"$exe" analyse "$out/toy/typical_IAC" >/dev/null
+[[ -s "$out/toy/typical_IAC/shift.json" ]]
+# Bad input gets an error naming the field.
+if "$exe" toy-room --quick -o "$out/bad" --set policy.temperature=0 2>"$out/err"; then
+  echo "a bad field was accepted"; exit 1
+fi
+grep -q "policy.temperature" "$out/err"
+if /usr/bin/python3 -c "import matplotlib, numpy" 2>/dev/null; then
+  /usr/bin/python3 "$figures" all "$out/toy" --out "$out/fig" >/dev/null
+  /usr/bin/python3 "$figures" all "$out/play" --out "$out/fig" >/dev/null
+  for f in fig4_zone_shares fig5_region_errors fig6_generalisation fig8_playground; do
+    [[ -s "$out/fig/$f.png" && -s "$out/fig/$f.svg" ]] || { echo "missing figure $f"; exit 1; }
+  done
+fi
+echo "experiment smoke test: ok"
