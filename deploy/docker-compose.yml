@@ -48,7 +48,7 @@ services:
       - --stack
       - world_bridge,predictor,assessor,selector,recorder
       - --out
-      - ${IAC_OUT:-/recordings}/${IAC_RUN_ID:-compose}.jsonl
+      - ${IAC_OUT:-/recordings}/${IAC_RUN_ID:-compose}.mcap
     volumes:
       - ${IAC_CONFIG_DIR:-.}:/config:ro
       - recordings:/recordings

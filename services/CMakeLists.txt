@@ -10,6 +10,22 @@ foreach(svc world_bridge predictor assessor selector recorder)
 endforeach()
 target_link_libraries(iac_svc_world_bridge PUBLIC iac_worlds)
 
+# The recorder writes MCAP from serialized samples; it also knows ddsperf's
+# data type (services/recorder/ddsperf.idl) for deploy/bench-recorder.
+idlc_generate(TARGET iac_ddsperf_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/recorder/ddsperf.idl)
+add_library(iac_ddsperf_msgs STATIC ${CMAKE_CURRENT_BINARY_DIR}/ddsperf.c)
+add_dependencies(iac_ddsperf_msgs iac_ddsperf_idl_generate)
+set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/ddsperf.c ${CMAKE_CURRENT_BINARY_DIR}/ddsperf.h
+                            PROPERTIES GENERATED TRUE)
+target_link_libraries(iac_ddsperf_msgs PUBLIC CycloneDDS::ddsc)
+target_link_libraries(iac_svc_recorder PUBLIC iac_dds_raw iac_mcap iac_ddsperf_msgs)
+
+# iac-tool (docs/tools.md): info, cat, echo, top, replay, export.
+add_library(iac_tools tools/tools.cc tools/top.cc)
+target_link_libraries(iac_tools PUBLIC iac_service iac_dds_raw iac_mcap iac_runner PRIVATE iac_warnings)
+add_executable(iac-tool tools/main.cc)
+target_link_libraries(iac-tool PRIVATE iac_tools iac_warnings)
+
 # The robot client library and its example program (remote robots, docs/deploy.md).
 add_library(iac_robot_client robot/robot_client.cc)
 target_link_libraries(iac_robot_client PUBLIC iac_svc_world_bridge PRIVATE iac_warnings)

@@ -1,12 +1,16 @@
 #include "services/recorder/recorder.h"
 
+#include <fnmatch.h>
 #include <spdlog/spdlog.h>
 
+#include <filesystem>
 #include <stdexcept>
-#include <type_traits>
+#include <tuple>
 
 #include "common/dds/convert.h"
 #include "common/dds/json.h"
+#include "common/mcap/conventions.h"
+#include "services/ddsperf.h"
 
 namespace iac::svc {
 
@@ -14,90 +18,133 @@ namespace {
 // How long the topics must be quiet, once the stack is done, before the
 // recorder is done too (the last samples may trail the last status).
 constexpr auto kQuiet = std::chrono::milliseconds(300);
-constexpr auto kFlushPeriod = std::chrono::milliseconds(100);
+
+// ddsperf's data topic (cyclonedds-tools), for deploy/bench-recorder.
+const char* const kDdsperfIdl =
+    "struct KeyedSeq {\n  unsigned long seq;\n  unsigned long keyval;\n  sequence<octet> baggage;\n};\n"
+    "#pragma keylist KeyedSeq keyval\n";
+
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+bool Matches(const std::vector<std::string>& patterns, const std::string& name) {
+  for (const std::string& p : patterns) {
+    if (fnmatch(p.c_str(), name.c_str(), 0) == 0) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
-Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
-                   const std::string& out)
-    : Service(std::string(dds::kRecorder), opts, config),
-      out_path_(out),
-      spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
-      sensor_topic_(dds::MakeTopic<iac_msgs_SensorState>(participant_)),
-      command_topic_(dds::MakeTopic<iac_msgs_MotorCommand>(participant_)),
-      transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
-      error_topic_(dds::MakeTopic<iac_msgs_PredictionError>(participant_)),
-      split_topic_(dds::MakeTopic<iac_msgs_RegionSplit>(participant_)),
-      stats_topic_(dds::MakeTopic<iac_msgs_RegionStats>(participant_)),
-      progress_topic_(dds::MakeTopic<iac_msgs_LearningProgress>(participant_)),
-      spec_reader_(AddReader(spec_topic_)),
-      sensor_reader_(AddReader(sensor_topic_)),
-      command_reader_(AddReader(command_topic_)),
-      transition_reader_(AddReader(transition_topic_)),
-      error_reader_(AddReader(error_topic_)),
-      split_reader_(AddReader(split_topic_)),
-      stats_reader_(AddReader(stats_topic_)),
-      progress_reader_(AddReader(progress_topic_)),
-      status_reader_(AddReader(status_topic_)) {
-  out_ = std::fopen(out_path_.c_str(), "w");
-  if (!out_) throw std::runtime_error("cannot write the recording '" + out_path_ + "'");
-  buf_.resize(1 << 20);
-  std::setvbuf(out_, buf_.data(), _IOFBF, buf_.size());
-  last_sample_ = last_flush_ = std::chrono::steady_clock::now();
-  spdlog::info("recording every topic into {}", out_path_);
+// The sequence every writer of a topic follows (docs/mcap.md, "Missed samples").
+enum class SeqRule { kNone, kStep, kHeartbeat, kStepGroups, kDdsperf };
+
+struct Recorder::Topic {
+  dds::RawTopic raw;
+  std::string idl;
+  dds::Qos qos;
+  SeqRule rule = SeqRule::kNone;
+  std::unique_ptr<dds::RawTopicEntity> entity;
+  std::unique_ptr<dds::RawReader> reader;
+};
+
+std::string RecordingFileName(const std::string& out, bool split, std::uint64_t n) {
+  if (!split) return out;
+  const std::filesystem::path p(out);
+  return (p.parent_path() / (p.stem().string() + "_" + std::to_string(n) + p.extension().string()))
+      .string();
+}
+
+Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, const RecorderOptions& ro)
+    : Service(std::string(dds::kRecorder), opts, config), ro_(ro) {
+  jsonl_ = std::filesystem::path(ro_.out).extension() == ".jsonl";
+  if (ro_.compression != "zstd" && ro_.compression != "none") {
+    throw ConfigError("--compression", "must be zstd or none, got '" + ro_.compression + "'");
+  }
+  if (ro_.chunk_kib == 0) throw ConfigError("--chunk-kib", "must be at least 1");
+  if (!(ro_.queue_mib > 0)) throw ConfigError("--queue-mib", "must be positive");
+  if (!(ro_.split_mib >= 0) || !(ro_.split_seconds >= 0)) {
+    throw ConfigError("--split-mib/--split-seconds", "must be at least 0");
+  }
+  std::vector<std::unique_ptr<Topic>> all;
+  for (const dds::RawTopic& rt : dds::StackRawTopics()) {
+    auto t = std::make_unique<Topic>();
+    t->raw = rt;
+    t->idl = dds::StackIdl();
+    t->qos = dds::TopicQos(*rt.id);
+    switch (*rt.id) {
+      case dds::TopicId::kSensorState:
+      case dds::TopicId::kMotorCommand:
+      case dds::TopicId::kTransition:
+      case dds::TopicId::kPredictionError: t->rule = SeqRule::kStep; break;
+      case dds::TopicId::kRegionStats:
+      case dds::TopicId::kLearningProgress: t->rule = SeqRule::kStepGroups; break;
+      case dds::TopicId::kServiceStatus: t->rule = SeqRule::kHeartbeat; break;
+      default: t->rule = SeqRule::kNone; break;
+    }
+    all.push_back(std::move(t));
+  }
+  if (ro_.ddsperf) {
+    auto t = std::make_unique<Topic>();
+    t->raw = {"DDSPerfRDataKS", "KeyedSeq", &KeyedSeq_desc, std::nullopt};
+    t->idl = kDdsperfIdl;
+    t->qos.Reliable().KeepAll().Volatile();
+    t->rule = SeqRule::kDdsperf;
+    all.push_back(std::move(t));
+  }
+  for (auto& t : all) {
+    if (!ro_.include.empty() && !Matches(ro_.include, t->raw.name)) continue;
+    if (Matches(ro_.exclude, t->raw.name)) continue;
+    if (ro_.best_effort) t->qos.BestEffort();
+    dds::Qos rq = t->qos;
+    rq.UserData(dds::ReaderTag(role_, run_id_));
+    // The topic with the topic's own QoS (that of every other participant).
+    t->entity = std::make_unique<dds::RawTopicEntity>(
+        participant_, t->raw, t->raw.id ? dds::TopicQos(*t->raw.id) : t->qos);
+    t->reader = std::make_unique<dds::RawReader>(participant_, *t->entity, rq);
+    waitset_.Attach(t->reader->condition(), 1);
+    topics_.push_back(std::move(t));
+  }
+  if (topics_.empty()) throw ConfigError("--include/--exclude", "no topic left to record");
+  topic_counts_.assign(topics_.size(), 0);
+  for (const auto& t : topics_) counts_.gaps_by_topic[t->raw.name] = 0;
+  OpenFile();
+  last_sample_ = std::chrono::steady_clock::now();
+  std::string names;
+  for (const auto& t : topics_) names += (names.empty() ? "" : ", ") + t->raw.name;
+  spdlog::info("recording {} topic(s) into {} ({}): {}", topics_.size(),
+               RecordingFileName(ro_.out, ro_.split_mib > 0 || ro_.split_seconds > 0, 0),
+               jsonl_ ? "JSON lines" : "MCAP, " + ro_.compression, names);
+  writer_thread_ = std::thread([this] { WriterLoop(); });
 }
 
 Recorder::~Recorder() {
-  if (out_) std::fclose(out_);
-  std::string counts;
-  for (std::size_t i = 0; i < dds::kTopicCount; ++i) {
-    counts += std::string(i ? ", " : "") + dds::TopicTable()[i].name + " " + std::to_string(counts_[i]);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stopping_ = true;
   }
-  spdlog::info("recorded: {}", counts);
+  cv_.notify_all();
+  if (writer_thread_.joinable()) writer_thread_.join();
+  const RecorderCounts c = counts();
+  std::string per;
+  for (std::size_t i = 0; i < topics_.size(); ++i) {
+    per += (i ? ", " : "") + topics_[i]->raw.name + " " + std::to_string(topic_counts_[i]);
+  }
+  spdlog::info("recorded {} samples in {} file(s): {}", c.samples, c.files, per);
+  spdlog::info("missed samples: {} (sequence gaps {}, queue full {}, lost in DDS {})", c.missed,
+               c.sequence_gaps, c.queue_dropped, c.dds_lost);
 }
 
-template <class T>
-void Recorder::Drain(dds::Reader<T>& reader) {
-  const dds::TopicId id = dds::TopicTraits<T>::kId;
-  const auto index = static_cast<std::size_t>(id);
-  const char* name = dds::Info(id).name;
-  const std::size_t n = reader.TakeAll([&](const T& m, const dds_sample_info_t& info) {
-    const auto recv = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                          std::chrono::system_clock::now().time_since_epoch())
-                          .count();
-    auto w = writers_.find(info.publication_handle);
-    if (w == writers_.end() || w->second.empty()) {
-      w = writers_.insert_or_assign(info.publication_handle,
-                                    reader.WriterParticipant(info.publication_handle)).first;
-    }
-    nlohmann::json line = {{"topic", name},
-                           {"seq", counts_[index]++},
-                           {"recv_ns", recv},
-                           {"source_ns", info.source_timestamp},
-                           {"writer", w->second},
-                           {"sample", dds::ToJson(m)}};
-    // Replace, not throw, on a malformed string in a sample.
-    const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    std::fwrite(text.data(), 1, text.size(), out_);
-    std::fputc('\n', out_);
-    if constexpr (std::is_same_v<T, iac_msgs_ServiceStatus>) {
-      if (dds::View(m.run_id) == run_id_) {
-        services_[std::string(dds::View(m.service))] = {std::string(dds::View(m.role)),
-                                                        std::string(dds::View(m.state))};
-      }
-    }
-  });
-  if (n == 0) return;
-  CountReceived(n);
-  dirty_ = true;
-  if constexpr (!std::is_same_v<T, iac_msgs_ServiceStatus>) {
-    last_sample_ = std::chrono::steady_clock::now();
-  }
-}
-
-void Recorder::Flush() {
-  if (!dirty_) return;
-  if (std::fflush(out_) != 0) throw std::runtime_error("cannot write the recording '" + out_path_ + "'");
-  dirty_ = false;
+RecorderCounts Recorder::counts() const {
+  std::lock_guard<std::mutex> lock(counts_mu_);
+  RecorderCounts c = counts_;
+  c.queue_dropped = dropped_.load();
+  c.dds_lost = dds_lost_.load();
+  c.missed = c.sequence_gaps + c.queue_dropped + c.dds_lost;
+  return c;
 }
 
 bool Recorder::StackDone() const {
@@ -115,26 +162,345 @@ bool Recorder::StackDone() const {
 }
 
 void Recorder::Poll() {
-  Drain(spec_reader_);
-  Drain(sensor_reader_);
-  Drain(command_reader_);
-  Drain(transition_reader_);
-  Drain(error_reader_);
-  Drain(split_reader_);
-  Drain(stats_reader_);
-  Drain(progress_reader_);
-  Drain(status_reader_);
+  if (failed_.load()) {
+    std::lock_guard<std::mutex> lock(mu_);
+    throw std::runtime_error(failure_);
+  }
+  Batch b;
+  bool data = false;
+  for (std::uint32_t ti = 0; ti < topics_.size(); ++ti) {
+    Topic& t = *topics_[ti];
+    const bool status = t.raw.id == dds::TopicId::kServiceStatus;
+    t.reader->TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
+      const std::int64_t recv = NowNs();
+      auto w = writer_ids_.find(info.publication_handle);
+      if (w == writer_ids_.end()) {
+        const std::uint32_t id = next_writer_++;
+        w = writer_ids_.emplace(info.publication_handle, id).first;
+        b.new_writers.push_back({id,
+                                 {t.reader->WriterParticipant(info.publication_handle),
+                                  t.reader->WriterGuid(info.publication_handle)}});
+      }
+      b.items.push_back({ti, w->second, static_cast<std::uint32_t>(b.bytes.size()),
+                         static_cast<std::uint32_t>(bytes.size()), recv, info.source_timestamp});
+      b.bytes.insert(b.bytes.end(), bytes.begin(), bytes.end());
+      if (status) {
+        try {
+          dds::DecodedSample s(t.raw.desc, bytes);
+          const auto& m = s.as<iac_msgs_ServiceStatus>();
+          if (dds::View(m.run_id) == run_id_) {
+            services_[std::string(dds::View(m.service))] = {std::string(dds::View(m.role)),
+                                                            std::string(dds::View(m.state))};
+          }
+        } catch (const dds::CdrError& e) {
+          spdlog::warn("an undecodable ServiceStatus: {}", e.what());
+        }
+      } else {
+        data = true;
+        if (t.raw.id == dds::TopicId::kSensorState) ++sensor_states_;
+      }
+    });
+  }
+  if (!b.items.empty()) {
+    const std::size_t n = b.items.size();
+    received_ += n;
+    CountReceived(n);
+    const std::size_t size = b.bytes.size() + n * sizeof(Item);
+    bool dropped = false;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (queued_bytes_ + size > static_cast<std::size_t>(ro_.queue_mib * 1048576.0) && !queue_.empty()) {
+        dropped = true;
+        // The writers' ids must still reach the writer thread.
+        Batch ids;
+        ids.new_writers = std::move(b.new_writers);
+        queue_.push_back(std::move(ids));
+      } else {
+        queued_bytes_ += size;
+        queue_.push_back(std::move(b));
+      }
+    }
+    if (dropped) {
+      const std::uint64_t total = dropped_.fetch_add(n) + n;
+      spdlog::warn("the write queue is full ({} MiB): {} samples dropped ({} so far)", ro_.queue_mib, n, total);
+    }
+    cv_.notify_one();
+  }
+  // Cyclone's own counts of samples lost or rejected on the way.
+  std::uint64_t lost = 0;
+  for (const auto& t : topics_) lost += t->reader->LostOrRejected();
+  dds_lost_.store(lost);
+
   const auto now = std::chrono::steady_clock::now();
-  if (now - last_flush_ >= kFlushPeriod) {
-    Flush();
-    last_flush_ = now;
-  }
-  if (state() == "ready" && counts_[static_cast<std::size_t>(dds::TopicId::kSensorState)] > 0) {
-    SetState("running");
-  }
+  if (data) last_sample_ = now;
+  if (state() == "ready" && sensor_states_ > 0) SetState("running");
   if (state() == "running" && StackDone() && now - last_sample_ >= kQuiet) {
-    Flush();
-    SetState("done");
+    std::unique_lock<std::mutex> lock(mu_);
+    // Done once everything taken is on disk (the writer thread drains the queue).
+    if (queue_.empty()) {
+      lock.unlock();
+      SetState("done");
+    }
+  }
+}
+
+void Recorder::OpenFile() {
+  const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
+  const std::string path = RecordingFileName(ro_.out, split, file_index_);
+  if (jsonl_) {
+    jsonl_file_ = std::fopen(path.c_str(), "w");
+    if (!jsonl_file_) throw std::runtime_error("cannot write the recording '" + path + "'");
+    jsonl_buf_.resize(1 << 20);
+    std::setvbuf(jsonl_file_, jsonl_buf_.data(), _IOFBF, jsonl_buf_.size());
+  } else {
+    mcap::WriterOptions wo;
+    wo.compression = ro_.compression == "zstd" ? mcap::Compression::kZstd : mcap::Compression::kNone;
+    wo.zstd_level = ro_.zstd_level;
+    wo.chunk_size = ro_.chunk_kib * 1024;
+    wo.flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+        std::chrono::duration<double>(ro_.flush_seconds));
+    wo.library = "iac-recorder";
+    try {
+      mcap_ = mcap::McapWriter::Create(path, wo);
+    } catch (const std::exception& e) {
+      throw std::runtime_error("cannot write the recording '" + path + "': " + e.what());
+    }
+    channel_of_.assign(topics_.size(), 0);
+    for (std::size_t i = 0; i < topics_.size(); ++i) {
+      const Topic& t = *topics_[i];
+      const std::uint16_t schema =
+          mcap_->AddSchema(t.raw.type_name, std::string(mcap::kSchemaEncodingOmgIdl), t.idl);
+      mcap::KeyValueMap meta;
+      meta[std::string(mcap::channel_key::kTypeName)] = t.raw.type_name;
+      meta[std::string(mcap::channel_key::kPartition)] = "";
+      for (const auto& [k, v] : dds::DescribeQos(t.qos)) meta[k] = v;
+      channel_of_[i] =
+          mcap_->AddChannel(schema, t.raw.name, std::string(mcap::kMessageEncodingCdr), meta);
+    }
+    const std::string cfg = ToJson(config_);
+    mcap::Attachment a;
+    a.log_time = a.create_time = static_cast<mcap::Timestamp>(NowNs());
+    a.name = "experiment.json";
+    a.media_type = "application/json";
+    a.data.assign(cfg.begin(), cfg.end());
+    mcap_->WriteAttachment(a);
+  }
+  file_opened_ = last_flush_ = std::chrono::steady_clock::now();
+  std::lock_guard<std::mutex> lock(counts_mu_);
+  counts_.files = file_index_ + 1;
+}
+
+void Recorder::CloseFile() {
+  if (jsonl_) {
+    if (jsonl_file_) {
+      const bool bad = std::fclose(jsonl_file_) != 0;
+      jsonl_file_ = nullptr;
+      if (bad) throw std::runtime_error("cannot write the recording '" + ro_.out + "'");
+    }
+    return;
+  }
+  if (!mcap_) return;
+  const RecorderCounts c = counts();
+  mcap::Metadata m;
+  m.name = "iac.recorder";
+  m.metadata["run_id"] = run_id_;
+  m.metadata["samples"] = std::to_string(c.samples);
+  m.metadata["missed_samples"] = std::to_string(c.missed);
+  m.metadata["sequence_gaps"] = std::to_string(c.sequence_gaps);
+  m.metadata["queue_dropped"] = std::to_string(c.queue_dropped);
+  m.metadata["dds_lost"] = std::to_string(c.dds_lost);
+  m.metadata["file_index"] = std::to_string(file_index_);
+  for (const auto& [topic, n] : c.gaps_by_topic) m.metadata["gaps." + topic] = std::to_string(n);
+  mcap_->WriteMetadata(m);
+  mcap_->Close();
+  mcap_.reset();
+}
+
+bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes, std::uint64_t& value,
+                               std::uint32_t& group) const {
+  if (t.rule == SeqRule::kNone) return false;
+  group = 1;
+  try {
+    dds::DecodedSample s(t.raw.desc, bytes);
+    switch (t.rule) {
+      case SeqRule::kStep:
+        value = t.raw.id == dds::TopicId::kTransition       ? s.as<iac_msgs_Transition>().step
+                : t.raw.id == dds::TopicId::kMotorCommand   ? s.as<iac_msgs_MotorCommand>().step
+                : t.raw.id == dds::TopicId::kSensorState    ? s.as<iac_msgs_SensorState>().step
+                                                            : s.as<iac_msgs_PredictionError>().step;
+        break;
+      case SeqRule::kHeartbeat: value = s.as<iac_msgs_ServiceStatus>().heartbeat; break;
+      case SeqRule::kStepGroups:
+        if (t.raw.id == dds::TopicId::kLearningProgress) {
+          value = s.as<iac_msgs_LearningProgress>().step;
+          group = s.as<iac_msgs_LearningProgress>().step_samples;
+        } else {
+          value = s.as<iac_msgs_RegionStats>().step;
+          group = s.as<iac_msgs_RegionStats>().step_samples;
+        }
+        group = std::max<std::uint32_t>(group, 1);
+        break;
+      case SeqRule::kDdsperf: value = s.as<KeyedSeq>().seq; break;
+      case SeqRule::kNone: return false;
+    }
+  } catch (const dds::CdrError&) {
+    return false;  // recorded as it came; nothing to check
+  }
+  return true;
+}
+
+void Recorder::CheckSequence(const Topic& t, std::uint32_t ti, std::uint32_t writer, std::uint64_t value,
+                             std::uint32_t group) {
+  SeqState& st = seq_[{ti, writer}];
+  std::uint64_t missed = 0;
+  if (t.rule == SeqRule::kStepGroups) {
+    if (!st.init) {
+      st = {true, value, 1, group};
+    } else if (value == st.next) {
+      ++st.got;
+    } else if (value > st.next) {
+      if (st.got < st.want) missed += st.want - st.got;
+      missed += value - st.next - 1;  // each skipped step had one sample at least
+      st.next = value;
+      st.got = 1;
+      st.want = group;
+    }
+  } else {
+    if (!st.init) {
+      st.init = true;
+      st.next = value + 1;
+    } else if (value >= st.next) {
+      missed = value - st.next;
+      st.next = value + 1;
+    }  // an older value (a restarted writer's resend): nothing missed
+  }
+  if (missed) {
+    std::lock_guard<std::mutex> lock(counts_mu_);
+    counts_.sequence_gaps += missed;
+    counts_.gaps_by_topic[t.raw.name] += missed;
+    if (counts_.sequence_gaps <= 20 * missed) {
+      spdlog::warn("{}: {} sample(s) missing from writer {} before {} {}", t.raw.name, missed,
+                   writers_[writer].second, t.rule == SeqRule::kHeartbeat ? "heartbeat" : "value", value);
+    }
+  }
+}
+
+void Recorder::Process(const Batch& b) {
+  for (const auto& [id, guids] : b.new_writers) {
+    if (writers_.size() <= id) writers_.resize(id + 1);
+    writers_[id] = guids;
+  }
+  // Each writer's sequence. A take returns a keyed topic's samples instance
+  // by instance, not in the order they were written; but everything a writer
+  // sent before a take is in it (reliable, in order), so sorting one take's
+  // values restores each writer's order.
+  struct Seq {
+    std::uint32_t topic, writer;
+    std::uint64_t value;
+    std::uint32_t group;
+    bool operator<(const Seq& o) const {
+      return std::tie(topic, writer, value) < std::tie(o.topic, o.writer, o.value);
+    }
+  };
+  std::vector<Seq> seqs;
+  for (const Item& it : b.items) {
+    Seq q{it.topic, it.writer, 0, 1};
+    if (ExtractSequence(*topics_[it.topic], std::span<const std::uint8_t>(b.bytes.data() + it.offset, it.size),
+                        q.value, q.group)) {
+      seqs.push_back(q);
+    }
+  }
+  std::stable_sort(seqs.begin(), seqs.end());
+  for (const Seq& q : seqs) CheckSequence(*topics_[q.topic], q.topic, q.writer, q.value, q.group);
+  std::uint64_t written = 0;
+  for (const Item& it : b.items) {
+    const Topic& t = *topics_[it.topic];
+    const std::span<const std::uint8_t> bytes(b.bytes.data() + it.offset, it.size);
+    const std::uint64_t seq = topic_counts_[it.topic]++;
+    if (jsonl_) {
+      nlohmann::json sample = nullptr;
+      try {
+        dds::DecodedSample s(t.raw.desc, bytes);
+        if (t.raw.id) sample = dds::SampleJson(*t.raw.id, s.get());
+      } catch (const dds::CdrError& e) {
+        sample = {{"error", e.what()}};
+      }
+      nlohmann::json line = {{"topic", t.raw.name},      {"seq", seq},
+                             {"recv_ns", it.recv_ns},    {"source_ns", it.source_ns},
+                             {"writer", writers_[it.writer].first}, {"sample", std::move(sample)}};
+      const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+      std::fwrite(text.data(), 1, text.size(), jsonl_file_);
+      std::fputc('\n', jsonl_file_);
+    } else {
+      mcap::Message m;
+      m.channel_id = channel_of_[it.topic];
+      m.sequence = static_cast<std::uint32_t>(seq + 1);
+      m.log_time = static_cast<mcap::Timestamp>(it.recv_ns);
+      m.publish_time = static_cast<mcap::Timestamp>(std::max<std::int64_t>(it.source_ns, 0));
+      m.data = bytes;
+      mcap_->Write(m);
+    }
+    ++written;
+  }
+  std::lock_guard<std::mutex> lock(counts_mu_);
+  counts_.samples += written;
+}
+
+void Recorder::WriterLoop() {
+  const auto flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(ro_.flush_seconds));
+  const bool jsonl_flush_often = jsonl_;
+  try {
+    for (;;) {
+      std::deque<Batch> work;
+      bool stop;
+      {
+        std::unique_lock<std::mutex> lock(mu_);
+        cv_.wait_for(lock, std::chrono::milliseconds(100), [&] { return !queue_.empty() || stopping_; });
+        work.swap(queue_);
+        stop = stopping_;
+      }
+      std::size_t done_bytes = 0;
+      for (const Batch& b : work) {
+        Process(b);
+        done_bytes += b.bytes.size() + b.items.size() * sizeof(Item);
+      }
+      {
+        std::lock_guard<std::mutex> lock(mu_);
+        queued_bytes_ -= std::min(queued_bytes_, done_bytes);
+      }
+      const auto now = std::chrono::steady_clock::now();
+      // An idle recorder still puts what it holds on disk.
+      if (now - last_flush_ >= (jsonl_flush_often ? std::chrono::milliseconds(100) : flush_period)) {
+        if (jsonl_) {
+          if (std::fflush(jsonl_file_) != 0) throw std::runtime_error("cannot write '" + ro_.out + "'");
+        } else if (mcap_->pending_chunk_bytes() > 0) {
+          mcap_->Flush();
+        }
+        last_flush_ = now;
+      }
+      const bool split_now =
+          (ro_.split_mib > 0 && !jsonl_ && mcap_ &&
+           static_cast<double>(mcap_->bytes_written() + mcap_->pending_chunk_bytes()) >= ro_.split_mib * 1048576.0) ||
+          (ro_.split_seconds > 0 &&
+           now - file_opened_ >= std::chrono::duration<double>(ro_.split_seconds));
+      if (split_now && !stop) {
+        CloseFile();
+        ++file_index_;
+        OpenFile();
+        spdlog::info("split: now writing {}", RecordingFileName(ro_.out, true, file_index_));
+      }
+      if (stop && work.empty()) {
+        std::lock_guard<std::mutex> lock(mu_);
+        if (queue_.empty()) break;
+      }
+    }
+    CloseFile();
+  } catch (const std::exception& e) {
+    spdlog::error("the recording failed: {}", e.what());
+    std::lock_guard<std::mutex> lock(mu_);
+    failure_ = std::string("the recording failed: ") + e.what();
+    failed_.store(true);
   }
 }
 

@@ -1,68 +1,145 @@
-// The first recorder (DESIGN §4; the MCAP recorder is the next issue):
-// subscribes to every topic and writes every sample it receives as one JSON
-// line, {"topic", "seq", "recv_ns", "source_ns", "writer", "sample"} (writer:
-// the GUID of the writing participant), flushing at least
-// every 100 ms. It stops once every other role of the stack reports done and
-// the topics have been quiet for a moment, or on SIGINT/SIGTERM.
+// The recorder (DESIGN §5, docs/mcap.md "The recorder"): subscribes to every
+// topic of the run (or those its include/exclude patterns keep) and writes
+// each sample's serialized bytes, as DDS carried them, into MCAP files
+// (message encoding `cdr`, the IDL as an `omgidl` schema, one channel per
+// topic with its QoS in the channel metadata); or, for an --out ending in
+// .jsonl, one JSON line per sample (the first recorder's format, which the
+// integration tests read).
+//
+// It never slows the publishers: the service's thread only takes the bytes
+// (dds_takecdr) and queues them; a writer thread of its own encodes and
+// writes. The queue is bounded in bytes; what does not fit is dropped and
+// counted, never waited for. Every sample missed is counted: drops, Cyclone's
+// lost and rejected counts, and gaps in each writer's own sequence (the step
+// of the stream topics, the heartbeat of ServiceStatus, the step groups of
+// the state topics, ddsperf's seq). It stops once every other role of the
+// stack reports done and the topics have been quiet for a moment, or on
+// SIGINT/SIGTERM.
 #pragma once
 
-#include <array>
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
-#include <cstdio>
+#include <deque>
 #include <map>
+#include <memory>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
+#include "common/dds/raw.h"
 #include "common/dds/service.h"
+#include "common/mcap/writer.h"
 
 namespace iac::svc {
 
+struct RecorderOptions {
+  std::string out = "recording.mcap";  // .jsonl: JSON lines
+  std::vector<std::string> include;    // glob patterns of topic names (none: all)
+  std::vector<std::string> exclude;
+  std::string compression = "zstd";    // zstd | none
+  int zstd_level = 1;
+  std::uint64_t chunk_kib = 1024;
+  double split_mib = 0;       // start a new file once this many MiB are written (0: never)
+  double split_seconds = 0;   // ... or once a file is this old (0: never)
+  double queue_mib = 512;     // bytes waiting for the writer thread, at most
+  bool best_effort = false;   // subscribe best effort (never holds back a reliable writer's acks)
+  bool ddsperf = false;       // also record ddsperf's data topic (DDSPerfRDataKS, the bench)
+  double flush_seconds = 1;   // the most a SIGKILL loses while messages keep coming
+};
+
+// What the recorder counted (also written as the `iac.recorder` Metadata).
+struct RecorderCounts {
+  std::uint64_t samples = 0;          // written
+  std::uint64_t missed = 0;           // all of the below
+  std::uint64_t sequence_gaps = 0;    // samples missing in writers' sequences
+  std::uint64_t queue_dropped = 0;    // the queue was full
+  std::uint64_t dds_lost = 0;         // Cyclone's sample lost + rejected
+  std::map<std::string, std::uint64_t> gaps_by_topic;
+  std::uint64_t files = 0;
+};
+
 class Recorder final : public dds::Service {
  public:
-  // Throws std::runtime_error if `out` cannot be written.
-  Recorder(const dds::ServiceOptions& opts, const Experiment& config, const std::string& out);
+  // Throws std::runtime_error if the output cannot be written, ConfigError
+  // for bad options.
+  Recorder(const dds::ServiceOptions& opts, const Experiment& config, const RecorderOptions& ro);
   ~Recorder() override;
 
-  // Samples written per topic, in TopicTable() order.
-  const std::array<std::uint64_t, dds::kTopicCount>& counts() const { return counts_; }
+  RecorderCounts counts() const;
 
  protected:
   void Poll() override;
 
  private:
-  template <class T>
-  void Drain(dds::Reader<T>& reader);
-  void Flush();
+  struct Topic;
+  struct Item {
+    std::uint32_t topic, writer;
+    std::uint32_t offset, size;
+    std::int64_t recv_ns, source_ns;
+  };
+  struct Batch {
+    std::vector<std::uint8_t> bytes;
+    std::vector<Item> items;
+    std::vector<std::pair<std::uint32_t, std::pair<std::string, std::string>>> new_writers;
+  };
+  struct SeqState {
+    bool init = false;
+    std::uint64_t next = 0;  // next expected value, or the current step (groups)
+    std::uint32_t got = 0, want = 0;
+  };
+
   bool StackDone() const;
+  void WriterLoop();
+  void Process(const Batch& b);
+  bool ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes, std::uint64_t& value,
+                       std::uint32_t& group) const;
+  void CheckSequence(const Topic& t, std::uint32_t topic_index, std::uint32_t writer, std::uint64_t value,
+                     std::uint32_t group);
+  void OpenFile();
+  void CloseFile();
 
-  std::string out_path_;
-  std::FILE* out_ = nullptr;
-  std::vector<char> buf_;
-  dds::Topic<iac_msgs_WorldSpec> spec_topic_;
-  dds::Topic<iac_msgs_SensorState> sensor_topic_;
-  dds::Topic<iac_msgs_MotorCommand> command_topic_;
-  dds::Topic<iac_msgs_Transition> transition_topic_;
-  dds::Topic<iac_msgs_PredictionError> error_topic_;
-  dds::Topic<iac_msgs_RegionSplit> split_topic_;
-  dds::Topic<iac_msgs_RegionStats> stats_topic_;
-  dds::Topic<iac_msgs_LearningProgress> progress_topic_;
-  dds::Reader<iac_msgs_WorldSpec> spec_reader_;
-  dds::Reader<iac_msgs_SensorState> sensor_reader_;
-  dds::Reader<iac_msgs_MotorCommand> command_reader_;
-  dds::Reader<iac_msgs_Transition> transition_reader_;
-  dds::Reader<iac_msgs_PredictionError> error_reader_;
-  dds::Reader<iac_msgs_RegionSplit> split_reader_;
-  dds::Reader<iac_msgs_RegionStats> stats_reader_;
-  dds::Reader<iac_msgs_LearningProgress> progress_reader_;
-  dds::Reader<iac_msgs_ServiceStatus> status_reader_;
-
-  std::array<std::uint64_t, dds::kTopicCount> counts_{};
-  // The participant GUID of each writer seen, by publication handle.
-  std::map<dds_instance_handle_t, std::string> writers_;
+  RecorderOptions ro_;
+  bool jsonl_;
+  std::vector<std::unique_ptr<Topic>> topics_;
+  std::map<dds_instance_handle_t, std::uint32_t> writer_ids_;  // receive thread
+  std::uint32_t next_writer_ = 0;
   std::map<std::string, std::pair<std::string, std::string>> services_;  // name -> (role, state)
-  std::chrono::steady_clock::time_point last_sample_, last_flush_;
-  bool dirty_ = false;
+  std::chrono::steady_clock::time_point last_sample_;
+  std::uint64_t sensor_states_ = 0;
+  std::uint64_t received_ = 0;
+
+  // Between the threads.
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::deque<Batch> queue_;
+  std::size_t queued_bytes_ = 0;
+  bool stopping_ = false;
+  std::string failure_;
+  std::atomic<bool> failed_{false};
+  std::atomic<std::uint64_t> dropped_{0};
+  std::atomic<std::uint64_t> dds_lost_{0};
+
+  // Writer thread only.
+  std::vector<std::pair<std::string, std::string>> writers_;  // id -> (participant, endpoint)
+  std::map<std::pair<std::uint32_t, std::uint32_t>, SeqState> seq_;
+  std::unique_ptr<mcap::McapWriter> mcap_;
+  std::FILE* jsonl_file_ = nullptr;
+  std::vector<char> jsonl_buf_;
+  std::vector<std::uint16_t> channel_of_;  // topic index -> channel id in the open file
+  std::vector<std::uint64_t> topic_counts_;
+  std::uint64_t file_index_ = 0;
+  std::chrono::steady_clock::time_point file_opened_, last_flush_;
+  mutable std::mutex counts_mu_;
+  RecorderCounts counts_;
+
+  std::thread writer_thread_;
 };
+
+// The file names a split recording takes: `out` itself without splitting,
+// else <stem>_<n><ext> (n from 0).
+std::string RecordingFileName(const std::string& out, bool split, std::uint64_t n);
 
 }  // namespace iac::svc
