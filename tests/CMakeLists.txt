@@ -14,6 +14,7 @@ if(IAC_BENCHMARKS)
 endif()
 add_subdirectory(deploy)
 add_subdirectory(mcap)
+add_subdirectory(recorder)
 
 # Integration tests of the DDS stack: the real service executables as child
 # processes, each test on a domain id of its own over the loopback XML.

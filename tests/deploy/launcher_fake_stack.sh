@@ -86,7 +86,7 @@ for s in recorder predictor assessor selector world_bridge; do
   grep -q -- "--dds-config $xml " "$log" || fail "$s: --dds-config is not the loopback XML"
   grep -q -- "--domain 201 --run-id fake-1 " "$log" || fail "$s: not given the domain and run id"
 done
-grep -q -- "--out $OUT/fake-1.jsonl" "$OUT/logs/recorder.log" || fail "the recorder is not told to write into $OUT"
+grep -q -- "--out $OUT/fake-1.mcap" "$OUT/logs/recorder.log" || fail "the recorder is not told to write into $OUT"
 [[ $(grep -c '"steps": 100000' "$OUT/experiment.json") == 1 ]] || fail "--set did not reach $OUT/experiment.json"
 
 # status: five alive; logs: one service's log.
