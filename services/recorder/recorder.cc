@@ -197,7 +197,7 @@ void Recorder::Poll() {
         }
       } else {
         data = true;
-        if (t.raw.id == dds::TopicId::kSensorState) ++sensor_states_;
+        ++sensor_states_;
       }
     });
   }

@@ -1,2 +1,132 @@
 #!/usr/bin/env bash
-echo todo
+# ctest recorder_stack_check (docs/tools.md, "Verification"):
+#   stack_recording_check.sh BUILD_DIR NPM_DIR WORK_DIR
+# 1. The real stack (deploy/iac-stack run) records 3000 toy-room steps; while
+#    it runs, `iac-tool top --once --json` sees it; the recorder misses nothing.
+# 2. @mcap/core and @foxglove/cdr (npm) read the recording: every schema,
+#    channel and message intact (check_recording.mjs).
+# 3. `iac-tool export --runner-layout` gives byte for byte the trace.csv and
+#    splits.csv of iac-run with the same config and seed.
+# 4. `iac-tool replay` of the world spec and the transitions into a fresh
+#    predictor and assessor gives the same learning-progress sequence (and
+#    prediction errors) as recorded.
+# Exits 77 (ctest SKIP) only when node or npm is missing.
+set -euo pipefail
+BUILD=$1 NPM=$2 W=$3
+HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+ROOT=$(cd "$HERE/../.." && pwd)
+TOOL=$BUILD/services/iac-tool
+XML=$ROOT/deploy/cyclonedds-loopback.xml
+export CYCLONEDDS_URI=file://$XML IAC_BUILD_DIR=$BUILD
+STEPS=3000
+DOM=$((150 + $$ % 40))
+FAILS=0
+fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
+pids=()
+trap 'for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done' EXIT
+rm -rf "$W"; mkdir -p "$W"
+
+# ---- 1. the stack, recorded, and top while it runs
+"$ROOT/deploy/iac-stack" run --out "$W/out" --domain "$DOM" --run-id reccheck --set steps=$STEPS --set seed=3 \
+  >"$W/run.log" 2>&1 &
+run=$!; pids+=("$run")
+for ((i = 0; i < 150; i++)); do
+  grep -q 'state ready -> running' "$W/out/logs/world_bridge.log" 2>/dev/null && break
+  sleep 0.1
+done
+"$TOOL" top --once --json --domain "$DOM" --window 0.5 >"$W/top.json" 2>"$W/top.err" || fail "top: $(cat "$W/top.err")"
+wait "$run" || fail "the stack run failed: $(tail -20 "$W/run.log")"
+REC=$W/out/reccheck.mcap
+[[ -s "$REC" ]] || { echo "FAIL: no recording $REC"; exit 1; }
+/usr/bin/python3 - "$W/top.json" <<'PY' || fail "top --once --json: $(cat "$W/top.json")"
+import json, sys
+j = json.loads(open(sys.argv[1]).read().splitlines()[-1])
+roles = {s["role"] for s in j["services"]}
+assert {"world_bridge", "predictor", "assessor", "selector", "recorder"} <= roles, roles
+assert j["world"] == "toy_room" and j["label"] == "zone", j
+assert j["regions"] >= 1 and isinstance(j["top_regions"], list)
+PY
+"$TOOL" info --json "$REC" >"$W/info.json" || fail "info"
+/usr/bin/python3 - "$W/info.json" "$STEPS" <<'PY' || fail "info --json: $(head -c 2000 "$W/info.json")"
+import json, sys
+j, steps = json.load(open(sys.argv[1])), int(sys.argv[2])
+assert j["missed_samples"] == 0, j["missed_samples"]
+counts = {t["topic"]: t["count"] for t in j["topics"]}
+assert counts["iac/transition"] == steps and counts["iac/motor_command"] == steps, counts
+assert counts["iac/prediction_error"] == steps, counts
+PY
+grep -q "missed       0 samples" "$W/out/summary.txt" || fail "summary.txt: $(cat "$W/out/summary.txt")"
+echo "ok: the stack recorded $STEPS steps, nothing missed; top saw it"
+
+# ---- 2. @mcap/core and @foxglove/cdr
+if command -v node >/dev/null && command -v npm >/dev/null; then
+  mkdir -p "$NPM"
+  installed() { [[ -f "$NPM/node_modules/@mcap/core/package.json" && -f "$NPM/node_modules/fzstd/package.json" && -f "$NPM/node_modules/@foxglove/cdr/package.json" ]]; }
+  if ! installed; then
+    (
+      flock 9
+      if ! installed; then
+        [[ -f "$NPM/package.json" ]] || echo '{"name":"iac-mcap-check","private":true}' >"$NPM/package.json"
+        npm install --prefix "$NPM" --no-audit --no-fund --loglevel=error '@mcap/core@^2' 'fzstd@^0.1' '@foxglove/cdr@^3'
+      fi
+    ) 9>"$NPM/.install.lock"
+  fi
+  "$TOOL" cat "$REC" >"$W/cat.jsonl" || fail "cat"
+  node "$HERE/check_recording.mjs" "$NPM" "$REC" "$W/cat.jsonl" "$ROOT/idl/iac.idl" "$STEPS" || fail "@mcap/core check"
+  NODE=1
+else
+  echo "node or npm missing: the @mcap/core check is skipped"
+  NODE=0
+fi
+
+# ---- 3. export --runner-layout against iac-run
+"$TOOL" export "$REC" --runner-layout "$W/fromrec" >"$W/export.log" 2>&1 || fail "export: $(cat "$W/export.log")"
+"$BUILD/services/runner/iac-run" --config "$W/out/experiment.json" --out "$W/ref" -q >"$W/iac-run.log" 2>&1 ||
+  fail "iac-run: $(cat "$W/iac-run.log")"
+for f in trace.csv splits.csv; do
+  cmp "$W/fromrec/$f" "$W/ref/$f" || fail "$f from the recording differs from iac-run's: $(diff "$W/fromrec/$f" "$W/ref/$f" | head -5)"
+done
+echo "ok: export --runner-layout equals iac-run ($(wc -l <"$W/ref/trace.csv") trace lines, $(wc -l <"$W/ref/splits.csv") split lines)"
+
+# ---- 4. replay into a fresh predictor and assessor
+D2=$((DOM + 40))
+A=(--config "$W/out/experiment.json" --domain "$D2" --run-id reccheck --dds-config "$XML"
+   --stack predictor,assessor,recorder --linger 0.5)
+"$BUILD/services/iac-recorder" "${A[@]}" --include 'iac/learning_progress' --include 'iac/prediction_error' \
+  --include 'iac/service_status' --out "$W/replayed.mcap" >"$W/rec2.log" 2>&1 & pids+=($!); r2=$!
+"$BUILD/services/iac-predictor" "${A[@]}" >"$W/pred2.log" 2>&1 & pids+=($!); p2=$!
+"$BUILD/services/iac-assessor" "${A[@]}" >"$W/ass2.log" 2>&1 & pids+=($!); a2=$!
+"$TOOL" replay "$REC" --domain "$D2" --include iac/world_spec --include iac/transition --as-fast-as-possible \
+  --run-id reccheck --wait-for predictor --linger 1 >"$W/replay.log" 2>&1 || fail "replay: $(cat "$W/replay.log")"
+for p in $p2 $a2 $r2; do
+  for ((i = 0; i < 600 && $(kill -0 "$p" 2>/dev/null && echo 1 || echo 0); i++)); do sleep 0.1; done
+  kill -0 "$p" 2>/dev/null && { fail "a replay service did not finish"; kill -TERM "$p"; }
+  wait "$p" || fail "a replay service failed: $(tail -3 "$W"/pred2.log "$W"/ass2.log "$W"/rec2.log)"
+done
+"$TOOL" cat "$REC" --topic iac/learning_progress --topic iac/prediction_error >"$W/lp1.jsonl"
+"$TOOL" cat "$W/replayed.mcap" --topic iac/learning_progress --topic iac/prediction_error >"$W/lp2.jsonl"
+/usr/bin/python3 - "$W/lp1.jsonl" "$W/lp2.jsonl" "$STEPS" <<'PY' || fail "the replayed learning progress differs"
+import json, sys
+def load(p):
+    by = {}
+    for line in open(p):
+        j = json.loads(line)
+        by.setdefault(j["topic"], []).append(j["sample"])
+    for k in by:
+        by[k].sort(key=lambda s: (s["step"], s["region"]))
+    return by
+a, b, steps = load(sys.argv[1]), load(sys.argv[2]), int(sys.argv[3])
+for topic in ("iac/learning_progress", "iac/prediction_error"):
+    x, y = a.get(topic, []), b.get(topic, [])
+    assert len(x) >= steps and len(x) == len(y), (topic, len(x), len(y))
+    for i, (u, v) in enumerate(zip(x, y)):
+        assert u == v, (topic, i, u, v)
+print(f"ok: the replay gave the same {len(a['iac/learning_progress'])} learning-progress samples "
+      f"and {len(a['iac/prediction_error'])} prediction errors")
+PY
+if ((FAILS)); then
+  echo "$FAILS check(s) failed"
+  exit 1
+fi
+((NODE)) || exit 77
+echo "all checks passed"
