@@ -31,6 +31,8 @@ int main(int argc, char** argv) {
         app.add_option("--flush-seconds", ro.flush_seconds,
                        "close the open chunk at least this often (what SIGKILL can lose)")
             ->capture_default_str();
+        app.add_option("--stats-seconds", ro.stats_seconds, "log the receive rate this often (0: never)")
+            ->capture_default_str();
         app.add_flag("--best-effort", ro.best_effort,
                      "subscribe best effort: never holds a reliable writer back, may miss (and count) samples");
         app.add_flag("--ddsperf", ro.ddsperf, "also record ddsperf's data topic DDSPerfRDataKS (bench)");

@@ -112,7 +112,7 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, co
   topic_counts_.assign(topics_.size(), 0);
   for (const auto& t : topics_) counts_.gaps_by_topic[t->raw.name] = 0;
   OpenFile();
-  last_sample_ = std::chrono::steady_clock::now();
+  last_sample_ = stats_at_ = std::chrono::steady_clock::now();
   std::string names;
   for (const auto& t : topics_) names += (names.empty() ? "" : ", ") + t->raw.name;
   spdlog::info("recording {} topic(s) into {} ({}): {}", topics_.size(),
@@ -171,8 +171,9 @@ void Recorder::Poll() {
   for (std::uint32_t ti = 0; ti < topics_.size(); ++ti) {
     Topic& t = *topics_[ti];
     const bool status = t.raw.id == dds::TopicId::kServiceStatus;
+    // Every sample of one take was received by then: one clock reading a take.
+    const std::int64_t recv = NowNs();
     t.reader->TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
-      const std::int64_t recv = NowNs();
       auto w = writer_ids_.find(info.publication_handle);
       if (w == writer_ids_.end()) {
         const std::uint32_t id = next_writer_++;
@@ -233,6 +234,22 @@ void Recorder::Poll() {
 
   const auto now = std::chrono::steady_clock::now();
   if (data) last_sample_ = now;
+  if (ro_.stats_seconds > 0) {
+    const double dt = std::chrono::duration<double>(now - stats_at_).count();
+    if (dt >= ro_.stats_seconds) {
+      if (received_ > stats_received_) {
+        std::size_t queued = 0;
+        {
+          std::lock_guard<std::mutex> lock(mu_);
+          queued = queued_bytes_;
+        }
+        spdlog::info("rate: {} samples in {:.3f} s = {:.0f} samples/s (queued {} KiB)", received_ - stats_received_,
+                     dt, static_cast<double>(received_ - stats_received_) / dt, queued / 1024);
+      }
+      stats_at_ = now;
+      stats_received_ = received_;
+    }
+  }
   if (state() == "ready" && sensor_states_ > 0) SetState("running");
   if (state() == "running" && StackDone() && now - last_sample_ >= kQuiet) {
     std::unique_lock<std::mutex> lock(mu_);

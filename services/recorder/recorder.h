@@ -48,6 +48,7 @@ struct RecorderOptions {
   bool best_effort = false;   // subscribe best effort (never holds back a reliable writer's acks)
   bool ddsperf = false;       // also record ddsperf's data topic (DDSPerfRDataKS, the bench)
   double flush_seconds = 1;   // the most a SIGKILL loses while messages keep coming
+  double stats_seconds = 0;   // log the receive rate this often (0: never)
 };
 
 // What the recorder counted (also written as the `iac.recorder` Metadata).
@@ -110,6 +111,8 @@ class Recorder final : public dds::Service {
   std::chrono::steady_clock::time_point last_sample_;
   std::uint64_t sensor_states_ = 0;  // data samples (all but ServiceStatus)
   std::uint64_t received_ = 0;
+  std::chrono::steady_clock::time_point stats_at_;
+  std::uint64_t stats_received_ = 0;
 
   // Between the threads.
   std::mutex mu_;
