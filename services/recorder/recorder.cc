@@ -49,6 +49,7 @@ struct Recorder::Topic {
   SeqRule rule = SeqRule::kNone;
   std::unique_ptr<dds::RawTopicEntity> entity;
   std::unique_ptr<dds::RawReader> reader;
+  bool record = true;  // false: read for the stack's state only (ServiceStatus)
 };
 
 std::string RecordingFileName(const std::string& out, bool split, std::uint64_t n) {
@@ -96,8 +97,9 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, co
     all.push_back(std::move(t));
   }
   for (auto& t : all) {
-    if (!ro_.include.empty() && !Matches(ro_.include, t->raw.name)) continue;
-    if (Matches(ro_.exclude, t->raw.name)) continue;
+    t->record = (ro_.include.empty() || Matches(ro_.include, t->raw.name)) && !Matches(ro_.exclude, t->raw.name);
+    // ServiceStatus is read even when not recorded: it says when the stack is done.
+    if (!t->record && t->raw.id != dds::TopicId::kServiceStatus) continue;
     if (ro_.best_effort) t->qos.BestEffort();
     dds::Qos rq = t->qos;
     rq.UserData(dds::ReaderTag(role_, run_id_));
@@ -108,14 +110,21 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, co
     waitset_.Attach(t->reader->condition(), 1);
     topics_.push_back(std::move(t));
   }
-  if (topics_.empty()) throw ConfigError("--include/--exclude", "no topic left to record");
+  if (std::none_of(topics_.begin(), topics_.end(), [](const auto& t) { return t->record; })) {
+    throw ConfigError("--include/--exclude", "no topic left to record");
+  }
   topic_counts_.assign(topics_.size(), 0);
-  for (const auto& t : topics_) counts_.gaps_by_topic[t->raw.name] = 0;
+  for (const auto& t : topics_) {
+    if (t->record) counts_.gaps_by_topic[t->raw.name] = 0;
+  }
   OpenFile();
   last_sample_ = stats_at_ = std::chrono::steady_clock::now();
   std::string names;
-  for (const auto& t : topics_) names += (names.empty() ? "" : ", ") + t->raw.name;
-  spdlog::info("recording {} topic(s) into {} ({}): {}", topics_.size(),
+  for (const auto& t : topics_) {
+    if (t->record) names += (names.empty() ? "" : ", ") + t->raw.name;
+  }
+  spdlog::info("recording {} topic(s) into {} ({}): {}",
+               std::count_if(topics_.begin(), topics_.end(), [](const auto& t) { return t->record; }),
                RecordingFileName(ro_.out, ro_.split_mib > 0 || ro_.split_seconds > 0, 0),
                jsonl_ ? "JSON lines" : "MCAP, " + ro_.compression, names);
   writer_thread_ = std::thread([this] { WriterLoop(); });
@@ -131,7 +140,7 @@ Recorder::~Recorder() {
   const RecorderCounts c = counts();
   std::string per;
   for (std::size_t i = 0; i < topics_.size(); ++i) {
-    per += (i ? ", " : "") + topics_[i]->raw.name + " " + std::to_string(topic_counts_[i]);
+    if (topics_[i]->record) per += (per.empty() ? "" : ", ") + topics_[i]->raw.name + " " + std::to_string(topic_counts_[i]);
   }
   spdlog::info("recorded {} samples in {} file(s): {}", c.samples, c.files, per);
   spdlog::info("missed samples: {} (sequence gaps {}, queue full {}, lost in DDS {})", c.missed,
@@ -182,9 +191,11 @@ void Recorder::Poll() {
                                  {t.reader->WriterParticipant(info.publication_handle),
                                   t.reader->WriterGuid(info.publication_handle)}});
       }
-      b.items.push_back({ti, w->second, static_cast<std::uint32_t>(b.bytes.size()),
-                         static_cast<std::uint32_t>(bytes.size()), recv, info.source_timestamp});
-      b.bytes.insert(b.bytes.end(), bytes.begin(), bytes.end());
+      if (t.record) {
+        b.items.push_back({ti, w->second, static_cast<std::uint32_t>(b.bytes.size()),
+                           static_cast<std::uint32_t>(bytes.size()), recv, info.source_timestamp});
+        b.bytes.insert(b.bytes.end(), bytes.begin(), bytes.end());
+      }
       if (status) {
         try {
           dds::DecodedSample s(t.raw.desc, bytes);
@@ -285,6 +296,7 @@ void Recorder::OpenFile() {
     channel_of_.assign(topics_.size(), 0);
     for (std::size_t i = 0; i < topics_.size(); ++i) {
       const Topic& t = *topics_[i];
+      if (!t.record) continue;
       const std::uint16_t schema =
           mcap_->AddSchema(t.raw.type_name, std::string(mcap::kSchemaEncodingOmgIdl), t.idl);
       mcap::KeyValueMap meta;
@@ -303,6 +315,7 @@ void Recorder::OpenFile() {
     mcap_->WriteAttachment(a);
   }
   file_opened_ = last_flush_ = std::chrono::steady_clock::now();
+  file_messages_ = 0;
   std::lock_guard<std::mutex> lock(counts_mu_);
   counts_.files = file_index_ + 1;
 }
@@ -459,6 +472,7 @@ void Recorder::Process(const Batch& b) {
     }
     ++written;
   }
+  file_messages_ += written;
   std::lock_guard<std::mutex> lock(counts_mu_);
   counts_.samples += written;
 }
@@ -496,11 +510,11 @@ void Recorder::WriterLoop() {
         }
         last_flush_ = now;
       }
-      const bool split_now =
+      const bool split_now = file_messages_ > 0 && (
           (ro_.split_mib > 0 && !jsonl_ && mcap_ &&
            static_cast<double>(mcap_->bytes_written() + mcap_->pending_chunk_bytes()) >= ro_.split_mib * 1048576.0) ||
           (ro_.split_seconds > 0 &&
-           now - file_opened_ >= std::chrono::duration<double>(ro_.split_seconds));
+           now - file_opened_ >= std::chrono::duration<double>(ro_.split_seconds)));
       if (split_now && !stop) {
         CloseFile();
         ++file_index_;

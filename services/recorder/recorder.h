@@ -134,6 +134,7 @@ class Recorder final : public dds::Service {
   std::vector<std::uint16_t> channel_of_;  // topic index -> channel id in the open file
   std::vector<std::uint64_t> topic_counts_;
   std::uint64_t file_index_ = 0;
+  std::uint64_t file_messages_ = 0;  // messages in the open file
   std::chrono::steady_clock::time_point file_opened_, last_flush_;
   mutable std::mutex counts_mu_;
   RecorderCounts counts_;
