@@ -66,7 +66,7 @@ class McapWriter {
   McapWriter(const McapWriter&) = delete;
   McapWriter& operator=(const McapWriter&) = delete;
 
-  // Registers a schema (e.g. name "iac::msg::Transition", encoding "omgidl",
+  // Registers a schema (e.g. name "iac_msgs::Transition", encoding "omgidl",
   // data = the IDL text) and returns its id (1, 2, ...). An identical schema
   // registered before returns the same id.
   std::uint16_t AddSchema(const std::string& name, const std::string& encoding, ByteSpan data);
