@@ -441,7 +441,12 @@ void Recorder::Process(const Batch& b) {
     }
   }
   std::stable_sort(seqs.begin(), seqs.end());
-  for (const Seq& q : seqs) CheckSequence(*topics_[q.topic], q.topic, q.writer, q.value, q.group);
+  for (const Seq& q : seqs) {
+    CheckSequence(*topics_[q.topic], q.topic, q.writer, q.value, q.group);
+    if (topics_[q.topic]->raw.id == dds::TopicId::kTransition) {
+      last_transition_ = std::max(last_transition_, static_cast<std::int64_t>(q.value));
+    }
+  }
   std::uint64_t written = 0;
   for (const Item& it : b.items) {
     const Topic& t = *topics_[it.topic];
@@ -509,6 +514,12 @@ void Recorder::WriterLoop() {
           mcap_->Flush();
         }
         last_flush_ = now;
+      }
+      // A line the launcher follows (deploy/iac-stack: the run's progress).
+      if (last_transition_ > logged_transition_ && now - last_progress_log_ >= std::chrono::seconds(2)) {
+        spdlog::info("progress: recorded transitions up to step {}", last_transition_);
+        logged_transition_ = last_transition_;
+        last_progress_log_ = now;
       }
       const bool split_now = file_messages_ > 0 && (
           (ro_.split_mib > 0 && !jsonl_ && mcap_ &&

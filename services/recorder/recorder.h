@@ -135,6 +135,8 @@ class Recorder final : public dds::Service {
   std::vector<std::uint64_t> topic_counts_;
   std::uint64_t file_index_ = 0;
   std::uint64_t file_messages_ = 0;  // messages in the open file
+  std::int64_t last_transition_ = -1, logged_transition_ = -1;
+  std::chrono::steady_clock::time_point last_progress_log_{};
   std::chrono::steady_clock::time_point file_opened_, last_flush_;
   mutable std::mutex counts_mu_;
   RecorderCounts counts_;
