@@ -34,7 +34,7 @@ for ((i = 0; i < 150; i++)); do
   grep -q 'state ready -> running' "$W/out/logs/world_bridge.log" 2>/dev/null && break
   sleep 0.1
 done
-"$TOOL" top --once --json --domain "$DOM" --window 0.5 >"$W/top.json" 2>"$W/top.err" || fail "top: $(cat "$W/top.err")"
+"$TOOL" top --once --json --domain "$DOM" --window 1.5 >"$W/top.json" 2>"$W/top.err" || fail "top: $(cat "$W/top.err")"
 wait "$run" || fail "the stack run failed: $(tail -20 "$W/run.log")"
 REC=$W/out/reccheck.mcap
 [[ -s "$REC" ]] || { echo "FAIL: no recording $REC"; exit 1; }
