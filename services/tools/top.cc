@@ -75,10 +75,17 @@ json Render(View& v, const TopOptions& o, Clock::time_point now, double covered)
   j["label"] = v.label;
   json shares = json::object();
   if (!v.recent.empty()) {
+    // Transitions without a label (taken before the world spec came) are
+    // left out of the shares.
     std::map<int, std::size_t> c;
-    for (const auto& [_, l] : v.recent) ++c[l];
+    std::size_t labelled = 0;
+    for (const auto& [_, l] : v.recent) {
+      if (l < 0) continue;
+      ++c[l];
+      ++labelled;
+    }
     for (const auto& [l, n] : c) {
-      shares[ValueName(v.world, l)] = static_cast<double>(n) / static_cast<double>(v.recent.size());
+      shares[ValueName(v.world, l)] = static_cast<double>(n) / static_cast<double>(labelled);
     }
   }
   j["shares"] = shares;
