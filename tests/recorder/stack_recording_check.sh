@@ -50,13 +50,20 @@ PY
 /usr/bin/python3 - "$W/info.json" "$STEPS" <<'PY' || fail "info --json: $(head -c 2000 "$W/info.json")"
 import json, sys
 j, steps = json.load(open(sys.argv[1])), int(sys.argv[2])
-assert j["missed_samples"] == 0, j["missed_samples"]
+# Nothing missed on the reliable topics; the heartbeats (iac/service_status)
+# are best effort by design (docs/topics.md): a loss there is counted, not failed.
+r = j["recorder"]
+reliable_gaps = sum(int(v) for k, v in r.items() if k.startswith("gaps.") and k != "gaps.iac/service_status")
+assert reliable_gaps == 0 and r["queue_dropped"] == "0" and r["dds_lost"] == "0", r
+assert j["missed_samples"] == int(r["gaps.iac/service_status"]), r
+if j["missed_samples"]:
+    print(f"note: {j['missed_samples']} best-effort heartbeat(s) lost, counted")
 counts = {t["topic"]: t["count"] for t in j["topics"]}
 assert counts["iac/transition"] == steps and counts["iac/motor_command"] == steps, counts
 assert counts["iac/prediction_error"] == steps, counts
 PY
-grep -q "missed       0 samples" "$W/out/summary.txt" || fail "summary.txt: $(cat "$W/out/summary.txt")"
-echo "ok: the stack recorded $STEPS steps, nothing missed; top saw it"
+grep -q "^missed  .* samples (the recorder's count)" "$W/out/summary.txt" || fail "summary.txt: $(cat "$W/out/summary.txt")"
+((FAILS)) || echo "ok: the stack recorded $STEPS steps, nothing missed on the reliable topics; top saw it"
 
 # ---- 2. @mcap/core and @foxglove/cdr
 if command -v node >/dev/null && command -v npm >/dev/null; then
