@@ -76,6 +76,14 @@ class RawWriter : public WriterBase {
   RawWriter(const Participant& p, const RawTopicEntity& topic, const Qos& qos)
       : WriterBase(p, topic.get(), qos) {}
   void Write(const void* sample) { Check(dds_write(get(), sample), "dds_write"); }
+  // Waits until every matched reliable reader has acknowledged what was
+  // written; false on timeout.
+  bool WaitForAcks(dds_duration_t timeout) {
+    const dds_return_t rc = dds_wait_for_acks(get(), timeout);
+    if (rc == DDS_RETCODE_TIMEOUT) return false;
+    Check(rc, "dds_wait_for_acks");
+    return true;
+  }
 };
 
 // A sample decoded from its serialized bytes into the generated C type

@@ -499,6 +499,11 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
         dds::DecodedSample s(it->second.t->desc, v.message.data);
         it->second.writer->Write(s.get());
         ++n;
+        // Every service needs the world spec before anything else: it is in
+        // their readers (acknowledged) before the next sample goes out.
+        if (*it->second.t->id == dds::TopicId::kWorldSpec && !it->second.writer->WaitForAcks(DDS_SECS(10))) {
+          Err("warning: the world spec was not acknowledged by every reader within 10 s");
+        }
       } catch (const dds::CdrError&) {
         ++bad;
       }

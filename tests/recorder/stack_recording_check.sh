@@ -100,11 +100,11 @@ D2=$((DOM + 40))
 A=(--config "$W/out/experiment.json" --domain "$D2" --run-id reccheck --dds-config "$XML"
    --stack predictor,assessor,recorder --linger 0.5)
 "$BUILD/services/iac-recorder" "${A[@]}" --include 'iac/learning_progress' --include 'iac/prediction_error' \
-  --include 'iac/service_status' --out "$W/replayed.mcap" >"$W/rec2.log" 2>&1 & pids+=($!); r2=$!
+  --include 'iac/region_split' --include 'iac/service_status' --out "$W/replayed.mcap" >"$W/rec2.log" 2>&1 & pids+=($!); r2=$!
 "$BUILD/services/iac-predictor" "${A[@]}" >"$W/pred2.log" 2>&1 & pids+=($!); p2=$!
 "$BUILD/services/iac-assessor" "${A[@]}" >"$W/ass2.log" 2>&1 & pids+=($!); a2=$!
 "$TOOL" replay "$REC" --domain "$D2" --include iac/world_spec --include iac/transition --as-fast-as-possible \
-  --run-id reccheck --wait-for predictor --linger 1 >"$W/replay.log" 2>&1 || fail "replay: $(cat "$W/replay.log")"
+  --run-id reccheck --wait-for predictor,assessor --linger 1 >"$W/replay.log" 2>&1 || fail "replay: $(cat "$W/replay.log")"
 for p in $p2 $a2 $r2; do
   for ((i = 0; i < 600 && $(kill -0 "$p" 2>/dev/null && echo 1 || echo 0); i++)); do sleep 0.1; done
   kill -0 "$p" 2>/dev/null && { fail "a replay service did not finish"; kill -TERM "$p"; }
