@@ -14,6 +14,10 @@ batches (policy,seed,step,mse) and peaks.csv (docs/experiments.md).
                                      batch generalisation.csv (mean and 10-90 % band)
   figures.py fig8 RUN_DIR            the nine playground curves, peaks shaded
   figures.py all EXPERIMENT_DIR      every figure an iac-experiment folder supports
+  figures.py all RECORDING.mcap      every figure the recorded run supports (the
+                                     recording is exported with iac-tool first)
+Any RUN_DIR may be a recording (*.mcap): it is turned into the runner layout by
+`iac-tool export FILE --runner-layout DIR` (iac-tool from PATH or build/).
 Options: --out DIR (default: <input>/figures), --until STEP (fig4, fig5, fig8).
 
 Needs Debian's python3-matplotlib and python3-numpy for /usr/bin/python3.
@@ -23,6 +27,8 @@ import argparse
 import csv
 import json
 import os
+import shutil
+import subprocess
 import sys
 
 try:
@@ -246,6 +252,23 @@ def fig8(run_dir, out_dir, until=None):
     save(fig, out_dir, "fig8_playground")
 
 
+def from_recording(path):
+    """A recording's runner layout, exported next to it; a folder is returned as it is."""
+    if not path.endswith(".mcap"):
+        return path
+    if not os.path.isfile(path):
+        sys.exit(f"figures.py: {path}: no such recording")
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    tool = shutil.which("iac-tool") or os.path.join(root, "build", "services", "iac-tool")
+    if not os.path.exists(tool):
+        sys.exit("figures.py: drawing from a recording needs iac-tool (build it, or put it on PATH)")
+    layout = path[: -len(".mcap")] + "-runner-layout"
+    r = subprocess.run([tool, "export", path, "--runner-layout", layout])
+    if r.returncode != 0:
+        sys.exit(f"figures.py: iac-tool export {path} failed (exit {r.returncode})")
+    return layout
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("figure", choices=["fig4", "fig5", "fig6", "fig8", "all"])
@@ -253,6 +276,8 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--until", type=int)
     a = ap.parse_args()
+    a.inputs = [(i.split("=", 1)[0] + "=" if "=" in i else "") + from_recording(i.split("=", 1)[-1])
+                for i in a.inputs]
     first = a.inputs[0].split("=", 1)[-1]
     out = a.out or os.path.join(first if os.path.isdir(first) else os.path.dirname(first), "figures")
     if a.figure == "fig4":

@@ -56,7 +56,7 @@ def read_stack(stack_dir):
         return out, files[-1]
     mcaps = sorted(glob.glob(os.path.join(stack_dir, "*.mcap")))
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-    tool = shutil.which("iac-tool") or os.path.join(root, "build", "services", "tools", "iac-tool")
+    tool = shutil.which("iac-tool") or os.path.join(root, "build", "services", "iac-tool")
     if mcaps and os.path.exists(tool):
         layout = os.path.join(stack_dir, "runner-layout")
         subprocess.run([tool, "export", mcaps[-1], "--runner-layout", layout], check=True)

@@ -7,6 +7,7 @@
 #    channel and message intact (check_recording.mjs).
 # 3. `iac-tool export --runner-layout` gives byte for byte the trace.csv and
 #    splits.csv of iac-run with the same config and seed.
+# 3b. figures.py draws figures 4 and 5 (PNG and SVG) from the recording itself.
 # 4. `iac-tool replay` of the world spec and the transitions into a fresh
 #    predictor and assessor gives the same learning-progress sequence (and
 #    prediction errors) as recorded.
@@ -94,6 +95,22 @@ for f in trace.csv splits.csv; do
   cmp "$W/fromrec/$f" "$W/ref/$f" || fail "$f from the recording differs from iac-run's: $(diff "$W/fromrec/$f" "$W/ref/$f" | head -5)"
 done
 echo "ok: export --runner-layout equals iac-run ($(wc -l <"$W/ref/trace.csv") trace lines, $(wc -l <"$W/ref/splits.csv") split lines)"
+
+# ---- 3b. the paper's figures straight from the recording (figures.py exports it)
+if /usr/bin/python3 -c 'import matplotlib' 2>/dev/null; then
+  cp "$REC" "$W/figrec.mcap"
+  /usr/bin/python3 "$ROOT/services/experiments/figures.py" all "$W/figrec.mcap" >"$W/figures.log" 2>&1 ||
+    fail "figures.py from the recording: $(tail -5 "$W/figures.log")"
+  for f in fig4_zone_shares fig5_region_errors; do
+    for e in png svg; do
+      [[ -s "$W/figrec-runner-layout/figures/$f.$e" ]] || fail "figures.py drew no $f.$e from the recording"
+    done
+  done
+  cmp "$W/figrec-runner-layout/trace.csv" "$W/ref/trace.csv" || fail "figures.py's export of the recording differs from iac-run"
+  echo "ok: figures 4 and 5 drawn from the recording"
+else
+  echo "skip: figures (no python3-matplotlib)"
+fi
 
 # ---- 4. replay into a fresh predictor and assessor
 D2=$((DOM + 40))
