@@ -26,5 +26,21 @@
         <Peer address="127.0.0.1"/>
       </Peers>
     </Discovery>
+    <Internal>
+      <!-- The services do their work in data-available listeners, on
+           Cyclone's receive thread, which is also the thread that takes in
+           the acknowledgements of their writers. A reliable writer whose
+           unacknowledged data passes the high-water mark blocks until acks
+           bring it down: on the receive thread that would wait for itself
+           (max_blocking_time, then the write fails). A fixed, high mark
+           (instead of the adaptive one starting at 30 kB) keeps writes from
+           blocking: a lagging reader (free-running) or a dead one (until
+           its lease ends) just lets the history grow. -->
+      <Watermarks>
+        <WhcAdaptive>false</WhcAdaptive>
+        <WhcHigh>64 MB</WhcHigh>
+        <WhcHighInit>64 MB</WhcHighInit>
+      </Watermarks>
+    </Internal>
   </Domain>
 </CycloneDDS>

@@ -159,8 +159,16 @@ std::vector<std::string> WriterBase::MatchedReaderUserData() const {
   return out;
 }
 
-ReaderBase::ReaderBase(const Participant& p, dds_entity_t topic, const Qos& qos)
-    : Entity(dds_create_reader(p.get(), topic, qos.get(), nullptr), "dds_create_reader") {
+Listener::Listener(void (*f)(dds_entity_t reader, void* arg), void* arg)
+    : l_(dds_create_listener(arg)) {
+  if (!l_) throw DdsError("dds_create_listener", DDS_RETCODE_OUT_OF_RESOURCES);
+  dds_lset_data_available(l_.get(), f);
+}
+
+ReaderBase::ReaderBase(const Participant& p, dds_entity_t topic, const Qos& qos,
+                       const Listener* listener)
+    : Entity(dds_create_reader(p.get(), topic, qos.get(), listener ? listener->get() : nullptr),
+             "dds_create_reader") {
   condition_ = Check(dds_create_readcondition(get(), DDS_ANY_STATE), "dds_create_readcondition");
 }
 

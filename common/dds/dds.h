@@ -106,8 +106,10 @@ Qos StreamQos();
 // reliable, TRANSIENT_LOCAL with a KEEP_ALL durability-service history; each
 // split is an instance of its own.
 Qos LatchedQos();
-// Per-region state (learning progress, region statistics): every sample
-// delivered, and the latest of each instance kept for late joiners.
+// State whose latest value a late joiner needs (learning progress and
+// region statistics per region instance; the sensor state, where a restarted
+// selector resumes): every sample delivered to the readers that are there,
+// and the latest of each instance kept for late joiners.
 Qos StateQos();
 // Status heartbeats: best effort, volatile, the last few per instance.
 Qos HeartbeatQos();
@@ -165,10 +167,32 @@ class Writer : public WriterBase {
   void Write(const T& sample) { Check(dds_write(get(), &sample), "dds_write"); }
 };
 
+// An owned dds_listener_t with a data-available callback, for readers. The
+// callback runs on the Cyclone thread that delivers the sample: the receive
+// thread for a sample from another process, the writing thread itself for a
+// sample written in this process (so it must not block on what that writer
+// may hold).
+class Listener {
+ public:
+  // Calls `f(reader, arg)` whenever a reader with this listener gets data.
+  Listener(void (*f)(dds_entity_t reader, void* arg), void* arg);
+  Listener(const Listener&) = delete;
+  Listener& operator=(const Listener&) = delete;
+  const dds_listener_t* get() const { return l_.get(); }
+
+ private:
+  struct Deleter {
+    void operator()(dds_listener_t* l) const { dds_delete_listener(l); }
+  };
+  std::unique_ptr<dds_listener_t, Deleter> l_;
+};
+
 // The untyped half of a reader: its read condition, for waitsets.
 class ReaderBase : public Entity {
  public:
-  ReaderBase(const Participant& p, dds_entity_t topic, const Qos& qos);
+  // `listener` (may be null) is copied into the reader.
+  ReaderBase(const Participant& p, dds_entity_t topic, const Qos& qos,
+             const Listener* listener = nullptr);
   // A condition that is triggered while the reader holds any sample. It is a
   // child of the reader and goes with it.
   dds_entity_t condition() const { return condition_; }
@@ -191,8 +215,9 @@ class ReaderBase : public Entity {
 template <class T>
 class Reader : public ReaderBase {
  public:
-  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos)
-      : ReaderBase(p, topic.get(), qos) {}
+  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos,
+         const Listener* listener = nullptr)
+      : ReaderBase(p, topic.get(), qos, listener) {}
 
   // Takes every sample the reader holds, calling f(const T&, const
   // dds_sample_info_t&) for each one with valid data, in the reader's order.

@@ -113,21 +113,62 @@ Service::Service(std::string role, const ServiceOptions& opts, const Experiment&
       run_id_(config.run_id),
       participant_(static_cast<dds_domainid_t>(opts.domain)),
       waitset_(participant_),
-      stop_guard_(participant_),
+      wake_guard_(participant_),
+      listener_(&Service::OnDataAvailable, this),
       status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
       status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)) {
-  waitset_.Attach(stop_guard_.get(), 0);
+  waitset_.Attach(wake_guard_.get(), 0);
   spdlog::info("{} '{}' of run '{}' on domain {}", role_, name_, run_id_, opts.domain);
 }
 
 Service::~Service() = default;
 
-void Service::RequestStop() {
-  stop_.store(true);
+void Service::Wake() noexcept {
   try {
-    stop_guard_.Trigger();
+    wake_guard_.Trigger();
   } catch (const std::exception& e) {
     spdlog::warn("cannot wake the waitset: {}", e.what());
+  }
+}
+
+void Service::RequestStop() {
+  stop_.store(true);
+  Wake();
+}
+
+void Service::OnDataAvailable(dds_entity_t, void* self) {
+  static_cast<Service*>(self)->Dispatch();
+}
+
+void Service::Drain() {
+  while (pending_.exchange(false)) Poll();
+}
+
+void Service::Dispatch() noexcept {
+  pending_.store(true);
+  // Called from inside Poll() (a write of ours delivered to a listening
+  // reader of ours; AddReader avoids it for ServiceStatus): the thread that
+  // holds mu_ polls again before it lets go.
+  if (InDispatch()) return;
+  for (;;) {
+    std::unique_lock<std::mutex> lock(mu_, std::try_to_lock);
+    // Taken: the holder reads the note before it lets go.
+    if (!lock.owns_lock()) return;
+    // Not running (yet, or any more): Run() polls when it starts.
+    if (!dispatching_) return;
+    owner_.store(std::this_thread::get_id());
+    try {
+      Drain();
+    } catch (const std::exception& e) {
+      // Run() reports it and exits with 1, as for a failure on its own thread.
+      failure_ = e.what();
+      dispatching_ = false;
+      Wake();
+    }
+    owner_.store(std::thread::id{});
+    lock.unlock();
+    // A note left between the last Drain() and the unlock finds no holder.
+    if (!pending_.load()) return;
   }
 }
 
@@ -162,6 +203,27 @@ bool Service::WritersMatched() {
   return false;
 }
 
+void Service::TakeWorldSpec(Reader<iac_msgs_WorldSpec>& reader,
+                            const std::optional<WorldSpec>& have, std::uint64_t have_steps,
+                            const std::function<void(WorldSpec, std::uint64_t)>& first) {
+  reader.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) {
+    CountReceived();
+    try {
+      CheckRun(m.run_id, run_id_);
+      WorldSpec spec = ToWorldSpec(m);
+      if (have) {
+        if (spec != *have || m.steps != have_steps) {
+          throw SampleError("a second, different world spec for this run");
+        }
+        return;  // the same spec again
+      }
+      first(std::move(spec), m.steps);
+    } catch (const SampleError& e) {
+      Refuse(TopicId::kWorldSpec, m.step, e.what());
+    }
+  });
+}
+
 void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reason) {
   ++refused_;
   message_ = std::string("refused ") + Info(topic).name + " step " + std::to_string(step) + ": " +
@@ -175,7 +237,10 @@ void Service::SetState(const std::string& state) {
   if (state == state_) return;
   spdlog::info("state {} -> {} (step {})", state_, state, step_);
   state_ = state;
-  if (state_ == "done") done_at_ = std::chrono::steady_clock::now();
+  if (state_ == "done") {
+    done_at_ = std::chrono::steady_clock::now();
+    Wake();  // Run() times the linger from now
+  }
   PublishStatus();
 }
 
@@ -204,31 +269,66 @@ int Service::Run() {
       std::chrono::duration<double>(opts_.linger));
   auto next_beat = Clock::now();
   int code = 0;
+  std::unique_lock<std::mutex> lock(mu_, std::defer_lock);
+  // Holds mu_ as the dispatching thread for one scope.
+  struct Own {
+    std::unique_lock<std::mutex>& lock;
+    std::atomic<std::thread::id>& owner;
+    explicit Own(std::unique_lock<std::mutex>& l, std::atomic<std::thread::id>& o)
+        : lock(l), owner(o) {
+      lock.lock();
+      owner.store(std::this_thread::get_id());
+    }
+    ~Own() {
+      owner.store(std::thread::id{});
+      lock.unlock();
+    }
+  };
   try {
+    {
+      const Own own(lock, owner_);
+      dispatching_ = true;
+    }
     for (;;) {
-      if (stop_.load()) {
-        SetState("stopping");
-        break;
+      Clock::time_point until;
+      {
+        const Own own(lock, owner_);
+        if (!failure_.empty()) throw std::runtime_error(failure_);
+        if (stop_.load()) {
+          dispatching_ = false;
+          SetState("stopping");
+          break;
+        }
+        auto now = Clock::now();
+        if (now >= next_beat) {
+          PublishStatus();
+          next_beat = now + period;
+        }
+        if (state_ == "starting" && Prepared() && WritersMatched()) {
+          SetState("ready");
+          OnReady();
+        }
+        pending_.store(false);
+        Poll();
+        Drain();
+        now = Clock::now();
+        if (state_ == "done" && now - done_at_ >= linger) {
+          dispatching_ = false;
+          break;
+        }
+        until = next_beat;
+        if (state_ == "starting") until = std::min(until, now + std::chrono::milliseconds(20));
+        if (state_ == "done") until = std::min(until, done_at_ + linger);
       }
-      const auto now = Clock::now();
-      if (now >= next_beat) {
-        PublishStatus();
-        next_beat = now + period;
-      }
-      if (state_ == "starting" && Prepared() && WritersMatched()) {
-        SetState("ready");
-        OnReady();
-      }
-      if (state_ == "done" && now - done_at_ >= linger) break;
-      auto until = next_beat;
-      if (state_ == "starting") until = std::min(until, now + std::chrono::milliseconds(20));
-      if (state_ == "done") until = std::min(until, done_at_ + linger);
-      const auto wait = std::max<Clock::duration>(until - now, Clock::duration::zero());
+      // A listener that found mu_ taken left a note: poll again now.
+      if (pending_.load()) continue;
+      const auto wait = std::max<Clock::duration>(until - Clock::now(), Clock::duration::zero());
       waitset_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count());
-      stop_guard_.TakeTriggered();
-      Poll();
+      wake_guard_.TakeTriggered();
     }
   } catch (const std::exception& e) {
+    const Own own(lock, owner_);
+    dispatching_ = false;
     spdlog::error("failed: {}", e.what());
     message_ = std::string("failed: ") + e.what();
     code = 1;
@@ -238,6 +338,7 @@ int Service::Run() {
     } catch (const std::exception&) {
     }
   }
+  const Own own(lock, owner_);
   spdlog::info("exiting: step {}, received {}, published {}, refused {}", step_, received_,
                published_, refused_);
   return code;

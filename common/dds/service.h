@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -70,10 +71,21 @@ class SignalWatcher {
   std::thread thread_;
 };
 
-// The base of every service: one participant, a waitset woken by its
-// readers and by a stop guard, and the ServiceStatus heartbeat. Single
-// threaded: Run() drives everything; only RequestStop() may come from another
-// thread.
+// The base of every service: one participant, its readers, the ServiceStatus
+// heartbeat, and the dispatch of what comes in.
+//
+// Dispatch: every reader has a data-available listener, so a sample is
+// handled on the Cyclone thread that delivered it (the receive thread: one
+// thread wake-up per hop, as ddsperf's listener mode) rather than handed to
+// a waitset thread (two). Poll() and everything else that touches the
+// service's state run under one mutex, taken by whichever thread comes
+// first; a listener that finds it taken only leaves a note (`pending_`) that
+// the holder reads before it lets go, so no thread ever blocks on it in a
+// listener. The one topic a service both writes and reads, ServiceStatus, is
+// read by Run()'s thread instead (AddReader). Run()'s thread also does the
+// heartbeat, the readiness check, the linger and the stop, and polls after
+// each wake-up. Subclasses never see more than one
+// thread at a time in Poll(), Prepared() and OnReady().
 class Service {
  public:
   Service(std::string role, const ServiceOptions& opts, const Experiment& config);
@@ -102,17 +114,35 @@ class Service {
 
   // A reader of T tagged with this service's role and run, attached to the
   // waitset.
+  // A reader of T tagged with this service's role and run, dispatched by its
+  // listener; except ServiceStatus, which this process writes too: its
+  // reader is polled by Run()'s thread, woken by the reader's condition.
+  // (Cyclone never runs a reader's listener twice at once: it waits until the
+  // running call returns. A status written inside that listener's Poll()
+  // would wait for itself.)
   template <class T>
   Reader<T> AddReader(const Topic<T>& topic) {
-    Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
-    waitset_.Attach(r.condition(), 1);
-    return r;
+    if constexpr (TopicTraits<T>::kId == TopicId::kServiceStatus) {
+      Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
+      waitset_.Attach(r.condition(), 1);
+      return r;
+    } else {
+      return MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_), &listener_);
+    }
   }
   // Declares that `w`, a writer of `topic`, must have matched the reader of
   // every role of the stack that subscribes to `topic` before this service is
   // ready.
   void RequireReaders(const WriterBase& w, TopicId topic);
 
+  // Takes the WorldSpec samples `reader` holds (the predictor's and the
+  // selector's): the first valid spec of the run goes to `first(spec,
+  // steps)`; the same spec and step count as `have`/`have_steps` again is
+  // ignored; a sample of another run, a malformed spec or a different one is
+  // refused.
+  void TakeWorldSpec(Reader<iac_msgs_WorldSpec>& reader, const std::optional<WorldSpec>& have,
+                     std::uint64_t have_steps,
+                     const std::function<void(WorldSpec spec, std::uint64_t steps)>& first);
   // Refuses a malformed or foreign sample: counts it, logs it, keeps the
   // reason for the status message.
   void Refuse(TopicId topic, std::uint64_t step, const std::string& reason);
@@ -128,19 +158,35 @@ class Service {
   // Sends the status now (also done every heartbeat period).
   void PublishStatus();
 
+  // Whether the calling thread is the one running Poll() now.
+  bool InDispatch() const { return owner_.load() == std::this_thread::get_id(); }
+
   ServiceOptions opts_;
   Experiment config_;
   std::string role_;
   std::string name_;
   std::string run_id_;
   Participant participant_;  // first member: deleted last
-  WaitSet waitset_;
-  GuardCondition stop_guard_;
+  WaitSet waitset_;          // Run()'s timed wait, woken by wake_guard_
+  GuardCondition wake_guard_;  // stop requests, failures in a listener, "done"
+  Listener listener_;          // every reader's: calls Dispatch()
   Topic<iac_msgs_ServiceStatus> status_topic_;
   Writer<iac_msgs_ServiceStatus> status_writer_;
 
  private:
   bool WritersMatched();
+  static void OnDataAvailable(dds_entity_t reader, void* self);
+  // Polls under mu_ unless another thread holds it (that one polls again).
+  void Dispatch() noexcept;
+  // Polls while a listener left a note; mu_ held.
+  void Drain();
+  void Wake() noexcept;
+
+  std::mutex mu_;                        // the service's state; see the class comment
+  std::atomic<std::thread::id> owner_{};  // the thread holding mu_ for Poll()
+  std::atomic<bool> pending_{false};     // data came in since the last Poll()
+  bool dispatching_ = false;             // listeners may Poll() (within Run()); mu_
+  std::string failure_;                  // what a Poll() in a listener threw; mu_
 
   struct Requirement {
     const WriterBase* writer;

@@ -85,10 +85,11 @@ Writer<T> MakeWriter(const Participant& p, const Topic<T>& topic) {
 // A reader of T with its topic's QoS, declaring `tag` (ReaderTag) in its user
 // data; an empty tag declares none (a monitor that no writer waits for).
 template <class T>
-Reader<T> MakeReader(const Participant& p, const Topic<T>& topic, const std::string& tag) {
+Reader<T> MakeReader(const Participant& p, const Topic<T>& topic, const std::string& tag,
+                     const Listener* listener = nullptr) {
   Qos q = TopicQos(TopicTraits<T>::kId);
   if (!tag.empty()) q.UserData(tag);
-  return Reader<T>(p, topic, q);
+  return Reader<T>(p, topic, q, listener);
 }
 
 }  // namespace iac::dds

@@ -15,6 +15,7 @@ struct Channel {
   std::string name;
   double lo = 0.0;
   double hi = 1.0;
+  bool operator==(const Channel&) const = default;
 };
 
 // A motor primitive whose parameters all take `off_value` when it is not used
@@ -24,6 +25,7 @@ struct Primitive {
   std::string name;
   std::vector<std::size_t> motor_dims;  // indices into WorldSpec::motors
   double off_value = -1.0;
+  bool operator==(const Primitive&) const = default;
 };
 
 // Everything a learner or a selector needs to know about a world.
@@ -60,6 +62,9 @@ struct WorldSpec {
 
   // Index of the primitive that owns motor `dim`, or -1.
   int PrimitiveOf(std::size_t dim) const;
+
+  // Every field equal (ranges compared as doubles, exactly).
+  bool operator==(const WorldSpec&) const = default;
 };
 
 class Rng;

@@ -3,7 +3,6 @@
 #include <spdlog/spdlog.h>
 
 #include "common/dds/convert.h"
-#include "common/dds/json.h"
 
 namespace iac::svc {
 
@@ -32,27 +31,14 @@ void Predictor::Poll() {
 }
 
 void Predictor::TakeSpec() {
-  spec_reader_.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      WorldSpec spec = dds::ToWorldSpec(m);
-      if (spec_) {
-        if (dds::ToJson(m) != dds::ToJson(dds::WorldSpecSample(*spec_, run_id_, steps_).get())) {
-          throw dds::SampleError("a second, different world spec for this run");
-        }
-        return;  // the same spec again
-      }
-      // The config's parameters with the world's dimensions; a parameter
-      // that does not fit the spec is a bad config, not a bad sample.
-      learner_ = std::make_unique<Learner>(spec, config_.expert, config_.regions, config_.progress);
-      spec_ = std::move(spec);
-      steps_ = m.steps;
-      spdlog::info("world spec '{}': SM has {} dimensions; learning {} steps", spec_->name,
-                   spec_->sm_dim(), steps_);
-    } catch (const dds::SampleError& e) {
-      Refuse(TopicId::kWorldSpec, m.step, e.what());
-    }
+  TakeWorldSpec(spec_reader_, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
+    // The config's parameters with the world's dimensions; a parameter that
+    // does not fit the spec is a bad config, not a bad sample.
+    learner_ = std::make_unique<Learner>(spec, config_.expert, config_.regions, config_.progress);
+    spec_ = std::move(spec);
+    steps_ = steps;
+    spdlog::info("world spec '{}': SM has {} dimensions; learning {} steps", spec_->name,
+                 spec_->sm_dim(), steps_);
   });
 }
 

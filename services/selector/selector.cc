@@ -7,7 +7,6 @@
 #include <stdexcept>
 
 #include "common/dds/convert.h"
-#include "common/dds/json.h"
 
 namespace iac::svc {
 
@@ -49,29 +48,16 @@ void Selector::Poll() {
 }
 
 void Selector::TakeSpec() {
-  spec_reader_.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      WorldSpec spec = dds::ToWorldSpec(m);
-      if (spec_) {
-        if (dds::ToJson(m) != dds::ToJson(dds::WorldSpecSample(*spec_, run_id_, steps_).get())) {
-          throw dds::SampleError("a second, different world spec for this run");
-        }
-        return;
-      }
-      // Seeded as iac::Runner seeds it: Rng(seed, 2).
-      policy_ = std::make_unique<Policy>(config_.policy, config_.progress, spec, config_.seed);
-      spec_ = std::move(spec);
-      steps_ = m.steps;
-      // iac::Learner's table starts with the root's value (zero progress,
-      // zero mean outcome).
-      table_.Mutable(partition_.root()).mean_outcome.assign(spec_->sensor_dim(), 0.0f);
-      sm_.resize(spec_->sm_dim());
-      spdlog::info("world spec '{}': deciding {} steps", spec_->name, steps_);
-    } catch (const dds::SampleError& e) {
-      Refuse(TopicId::kWorldSpec, m.step, e.what());
-    }
+  TakeWorldSpec(spec_reader_, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
+    // Seeded as iac::Runner seeds it: Rng(seed, 2).
+    policy_ = std::make_unique<Policy>(config_.policy, config_.progress, spec, config_.seed);
+    spec_ = std::move(spec);
+    steps_ = steps;
+    // iac::Learner's table starts with the root's value (zero progress, zero
+    // mean outcome).
+    table_.Mutable(partition_.root()).mean_outcome.assign(spec_->sensor_dim(), 0.0f);
+    sm_.resize(spec_->sm_dim());
+    spdlog::info("world spec '{}': deciding {} steps", spec_->name, steps_);
   });
 }
 

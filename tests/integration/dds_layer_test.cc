@@ -27,16 +27,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-template <class F>
-bool WaitUntil(std::chrono::milliseconds timeout, F&& pred) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() >= end) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
-
 void ExpectSameSpec(const WorldSpec& a, const WorldSpec& b) {
   EXPECT_EQ(a.name, b.name);
   ASSERT_EQ(a.motors.size(), b.motors.size());

@@ -22,52 +22,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-const std::vector<std::string> kAll = {"world_bridge", "predictor", "assessor", "selector",
-                                       "recorder"};
-
-class StackTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    UseLoopback();
-    dir_ = TestDir();
-    domain_ = TestDomain();
-    config_.world = "toy_room";
-    config_.seed = 11;
-    config_.run_id = TestRunId();
-  }
-  void TearDown() override {
-    if (HasFailure() && stack_) {
-      std::fprintf(stderr, "domain %u, files in %s\n%s", domain_, dir_.c_str(),
-                   stack_->Logs().c_str());
-    }
-    stack_.reset();
-    if (!HasFailure()) std::filesystem::remove_all(dir_);  // kept for a failure's post-mortem
-  }
-  // Every role but those in `except` ends within `timeout` with exit code 0.
-  void ExpectCleanExit(std::chrono::milliseconds timeout, const std::vector<std::string>& roles) {
-    ASSERT_TRUE(stack_->WaitFor(roles, timeout)) << "the run did not end in time";
-    for (const std::string& role : roles) {
-      EXPECT_EQ(stack_->at(role).exit_code(), 0) << role;
-    }
-  }
-
-  std::filesystem::path dir_;
-  std::uint32_t domain_ = 0;
-  Experiment config_;
-  std::unique_ptr<Stack> stack_;
-};
-
-// Waits up to `timeout` for `pred`; returns its last value.
-template <class F>
-bool WaitUntil(std::chrono::milliseconds timeout, F&& pred) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() >= end) return false;
-    std::this_thread::sleep_for(5ms);
-  }
-  return true;
-}
-
 TEST_F(StackTest, LockstepRunEqualsInProcessRun) {
   // Tests that a 2000-step toy-room run over DDS makes the same actions,
   // exemplars, errors, progress and splits as the in-process run of the seed.

@@ -25,9 +25,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-const std::vector<std::string> kAll = {"world_bridge", "predictor", "assessor", "selector",
-                                       "recorder"};
-
 TEST(RngDrawsTest, DiscardOfTheDrawCountRestoresTheGenerator) {
   // Tests that a generator counts every raw draw, whatever the distribution,
   // and that a fresh one of the same seed and stream that discards that many
@@ -51,41 +48,8 @@ TEST(RngDrawsTest, DiscardOfTheDrawCountRestoresTheGenerator) {
   for (int i = 0; i < 100; ++i) EXPECT_EQ(a.Uniform(), b.Uniform());
 }
 
-class ResumeTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    UseLoopback();
-    dir_ = TestDir();
-    domain_ = TestDomain();
-    config_.world = "toy_room";
-    config_.seed = 11;
-    config_.run_id = TestRunId();
-  }
-  void TearDown() override {
-    if (HasFailure() && stack_) {
-      std::fprintf(stderr, "domain %u, files in %s\n%s", domain_, dir_.c_str(),
-                   stack_->Logs().c_str());
-    }
-    stack_.reset();
-    if (!HasFailure()) std::filesystem::remove_all(dir_);  // kept for a failure's post-mortem
-  }
-
-  std::filesystem::path dir_;
-  std::uint32_t domain_ = 0;
-  Experiment config_;
-  std::unique_ptr<Stack> stack_;
-};
-
-// Waits up to `timeout` for `pred`; returns its last value.
-template <class F>
-bool WaitUntil(std::chrono::milliseconds timeout, F&& pred) {
-  const auto end = std::chrono::steady_clock::now() + timeout;
-  while (!pred()) {
-    if (std::chrono::steady_clock::now() >= end) return false;
-    std::this_thread::sleep_for(1ms);
-  }
-  return true;
-}
+// The stack fixture, under the name of this file's tests.
+class ResumeTest : public StackTest {};
 
 // The lines of `log` that match `re`, with their first capture.
 std::vector<std::string> Grep(const std::filesystem::path& log, const std::regex& re) {

@@ -20,6 +20,32 @@ namespace iac::testing {
 
 std::string LoopbackXml() { return IAC_LOOPBACK_XML; }
 
+void StackTest::SetUp() {
+  UseLoopback();
+  dir_ = TestDir();
+  domain_ = TestDomain();
+  config_.world = "toy_room";
+  config_.seed = 11;
+  config_.run_id = TestRunId();
+}
+
+void StackTest::TearDown() {
+  if (HasFailure() && stack_) {
+    std::fprintf(stderr, "domain %u, files in %s\n%s", domain_, dir_.c_str(),
+                 stack_->Logs().c_str());
+  }
+  stack_.reset();
+  if (!HasFailure()) std::filesystem::remove_all(dir_);  // kept for a failure's post-mortem
+}
+
+void StackTest::ExpectCleanExit(std::chrono::milliseconds timeout,
+                                const std::vector<std::string>& roles) {
+  ASSERT_TRUE(stack_->WaitFor(roles, timeout)) << "the run did not end in time";
+  for (const std::string& role : roles) {
+    EXPECT_EQ(stack_->at(role).exit_code(), 0) << role;
+  }
+}
+
 void UseLoopback() {
   const std::string uri = "file://" + LoopbackXml();
   setenv("CYCLONEDDS_URI", uri.c_str(), 1);

@@ -6,6 +6,7 @@
 // kernel if the test process dies (PR_SET_PDEATHSIG).
 #pragma once
 
+#include <gtest/gtest.h>
 #include <sys/types.h>
 
 #include <chrono>
@@ -15,6 +16,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "common/config/config.h"
@@ -107,6 +109,38 @@ struct Recording {
 
   std::vector<nlohmann::json> lines;
   std::vector<nlohmann::json> excluded;
+};
+
+// The five roles of a full stack, in --stack order.
+inline const std::vector<std::string> kAll = {"world_bridge", "predictor", "assessor", "selector",
+                                              "recorder"};
+
+// Waits up to `timeout` for `pred`, polling every millisecond; returns its
+// last value.
+template <class F>
+bool WaitUntil(std::chrono::milliseconds timeout, F&& pred) {
+  const auto end = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() >= end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
+
+// The fixture of the stack tests: the loopback XML, a directory, domain and
+// run id of the test's own, a toy-room config with seed 11, and the stack
+// the test starts; on a failure it prints every log and keeps the directory.
+class StackTest : public ::testing::Test {
+ protected:
+  void SetUp() override;
+  void TearDown() override;
+  // Each of `roles` ends within `timeout` with exit code 0.
+  void ExpectCleanExit(std::chrono::milliseconds timeout, const std::vector<std::string>& roles);
+
+  std::filesystem::path dir_;
+  std::uint32_t domain_ = 0;
+  Experiment config_;
+  std::unique_ptr<Stack> stack_;
 };
 
 // One step of an in-process run, copied.
