@@ -25,6 +25,10 @@
       <Peers>
         <Peer address="127.0.0.1"/>
       </Peers>
+      <!-- A participant that stops (SIGKILL) is dropped 2 s after its last
+           message instead of 10 s: until then its readers stay matched and
+           the writers keep resending to them. -->
+      <LeaseDuration>2 s</LeaseDuration>
     </Discovery>
     <Internal>
       <!-- The services do their work in data-available listeners, on

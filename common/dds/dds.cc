@@ -2,6 +2,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include <atomic>
 #include <cstring>
 
 namespace iac::dds {
@@ -121,6 +122,19 @@ std::string Participant::guid() const {
   Check(dds_get_guid(get(), &g), "dds_get_guid");
   return GuidHex(g);
 }
+
+namespace {
+std::atomic<bool> g_batching{false};
+}  // namespace
+
+void EnableWriteBatching() {
+  dds_write_set_batch(true);
+  g_batching.store(true);
+}
+
+bool WriteBatching() { return g_batching.load(std::memory_order_relaxed); }
+
+void WriterBase::Flush() { dds_write_flush(get()); }  // returns nothing in 0.10
 
 WriterBase::WriterBase(const Participant& p, dds_entity_t topic, const Qos& qos)
     : Entity(dds_create_writer(p.get(), topic, qos.get(), nullptr), "dds_create_writer") {}

@@ -148,6 +148,13 @@ class Topic : public Entity {
   std::string name_;
 };
 
+// Write batching (dds_write_set_batch), for this whole process: a write
+// then only queues its message in the writer's packet, which goes out when
+// it is full or on Flush(). Writers send at once all the same (Write flushes)
+// unless they are Deferred(). Call after the first participant exists.
+void EnableWriteBatching();
+bool WriteBatching();
+
 // The untyped half of a writer: matching, for readiness checks.
 class WriterBase : public Entity {
  public:
@@ -156,6 +163,19 @@ class WriterBase : public Entity {
   std::uint32_t matched() const;
   // The user data of each matched reader (empty for readers without any).
   std::vector<std::string> MatchedReaderUserData() const;
+  // Sends what the writer has queued (write batching).
+  void Flush();
+  // With write batching on, Write() leaves the sample queued until Flush()
+  // (or until a packet is full).
+  void Defer() { deferred_ = true; }
+
+ protected:
+  void AfterWrite() {
+    if (!deferred_ && WriteBatching()) Flush();
+  }
+
+ private:
+  bool deferred_ = false;
 };
 
 // Writes samples of the generated C type T.
@@ -164,7 +184,10 @@ class Writer : public WriterBase {
  public:
   Writer(const Participant& p, const Topic<T>& topic, const Qos& qos)
       : WriterBase(p, topic.get(), qos) {}
-  void Write(const T& sample) { Check(dds_write(get(), &sample), "dds_write"); }
+  void Write(const T& sample) {
+    Check(dds_write(get(), &sample), "dds_write");
+    AfterWrite();
+  }
 };
 
 // An owned dds_listener_t with a data-available callback, for readers. The

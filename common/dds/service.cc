@@ -48,6 +48,12 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
       ->capture_default_str();
   app.add_option("--heartbeat", o.heartbeat, "seconds between ServiceStatus samples")
       ->capture_default_str();
+  app.add_option("--batch-ms", o.batch_ms,
+                 "milliseconds between the packets of the streams off the selector's critical "
+                 "path (transitions, errors, statistics, progress), many samples each; 0 sends "
+                 "each sample at once (lockstep); free-running runs go faster with 1")
+      ->check(CLI::Range(0.0, 1000.0))
+      ->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
 }
 
@@ -118,6 +124,7 @@ Service::Service(std::string role, const ServiceOptions& opts, const Experiment&
       status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
       status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)) {
   waitset_.Attach(wake_guard_.get(), 0);
+  if (opts_.batch_ms > 0) EnableWriteBatching();
   spdlog::info("{} '{}' of run '{}' on domain {}", role_, name_, run_id_, opts.domain);
 }
 
@@ -184,6 +191,16 @@ void Service::RequireReaders(const WriterBase& w, TopicId topic) {
   requirements_.push_back(std::move(req));
 }
 
+void Service::Defer(WriterBase& w) {
+  if (opts_.batch_ms <= 0) return;
+  w.Defer();
+  deferred_.push_back(&w);
+}
+
+void Service::FlushDeferred() {
+  for (WriterBase* w : deferred_) w->Flush();
+}
+
 bool Service::WritersMatched() {
   std::vector<std::string> missing;
   for (const Requirement& req : requirements_) {
@@ -235,6 +252,7 @@ void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reaso
 
 void Service::SetState(const std::string& state) {
   if (state == state_) return;
+  FlushDeferred();  // what was written before the change goes first
   spdlog::info("state {} -> {} (step {})", state_, state, step_);
   state_ = state;
   if (state_ == "done") {
@@ -316,7 +334,13 @@ int Service::Run() {
           dispatching_ = false;
           break;
         }
+        FlushDeferred();
         until = next_beat;
+        if (!deferred_.empty()) {
+          until = std::min(until, now + std::chrono::duration_cast<Clock::duration>(
+                                            std::chrono::duration<double, std::milli>(
+                                                opts_.batch_ms)));
+        }
         if (state_ == "starting") until = std::min(until, now + std::chrono::milliseconds(20));
         if (state_ == "done") until = std::min(until, done_at_ + linger);
       }
@@ -339,6 +363,11 @@ int Service::Run() {
     }
   }
   const Own own(lock, owner_);
+  try {
+    FlushDeferred();
+  } catch (const std::exception& e) {
+    spdlog::warn("cannot send the last samples: {}", e.what());
+  }
   spdlog::info("exiting: step {}, received {}, published {}, refused {}", step_, received_,
                published_, refused_);
   return code;

@@ -43,6 +43,7 @@ struct ServiceOptions {
   std::vector<std::string> stack = DefaultStack();  // roles the run consists of
   double linger = 1.0;               // seconds a service stays up once done
   double heartbeat = 0.5;            // seconds between ServiceStatus samples
+  double batch_ms = 0.0;             // >0: deferred writers send every batch_ms (free-running)
   std::string log_level = "info";
 };
 
@@ -134,6 +135,11 @@ class Service {
   // every role of the stack that subscribes to `topic` before this service is
   // ready.
   void RequireReaders(const WriterBase& w, TopicId topic);
+  // With --batch-ms > 0: `w` sends what it wrote every batch_ms (and before
+  // each change of state, and at the end) rather than at once, many samples
+  // a packet. For streams off the selector's critical path in free-running
+  // runs; without --batch-ms nothing changes.
+  void Defer(WriterBase& w);
 
   // Takes the WorldSpec samples `reader` holds (the predictor's and the
   // selector's): the first valid spec of the run goes to `first(spec,
@@ -194,6 +200,8 @@ class Service {
     std::vector<std::string> tags;  // ReaderTag of each required role
   };
   std::vector<Requirement> requirements_;
+  std::vector<WriterBase*> deferred_;
+  void FlushDeferred();
   std::atomic<bool> stop_{false};
   std::string state_ = "starting";
   std::uint64_t step_ = 0, heartbeat_ = 0, received_ = 0, published_ = 0, refused_ = 0;

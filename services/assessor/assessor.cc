@@ -23,6 +23,7 @@ Assessor::Assessor(const dds::ServiceOptions& opts, const Experiment& config)
       progress_writer_(dds::MakeWriter(participant_, progress_topic_)),
       assessor_(config.progress) {
   RequireReaders(progress_writer_, TopicId::kLearningProgress);
+  Defer(progress_writer_);  // --batch-ms (free-running): many a packet
 }
 
 void Assessor::Poll() {

@@ -23,6 +23,10 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config)
   RequireReaders(error_writer_, TopicId::kPredictionError);
   RequireReaders(split_writer_, TopicId::kRegionSplit);
   RequireReaders(stats_writer_, TopicId::kRegionStats);
+  // --batch-ms (free-running): many results a packet.
+  Defer(split_writer_);
+  Defer(error_writer_);
+  Defer(stats_writer_);
 }
 
 void Predictor::Poll() {

@@ -527,6 +527,9 @@ void Selector::Decide() {
   // SensorState(t+1)).
   m.policy_draws = policy_->rng().draws();
   set_progress_age(m.progress_age);
+  age_sum_ += m.progress_age;
+  age_max_ = std::max(age_max_, m.progress_age);
+  ++decisions_;
   if (mode_ == Mode::kFree) free_sm_.emplace(t_, sm_);
   command_writer_.Write(m);
   CountPublished();
@@ -611,7 +614,14 @@ void Selector::AdvanceFree() {
   ApplyFreeSplits();
   if (steps_ != 0 && t_ >= steps_) {
     // Done once the progress of the last step is in.
-    if (newest_progress_ && *newest_progress_ + 1 >= steps_) SetState("done");
+    if (newest_progress_ && *newest_progress_ + 1 >= steps_) {
+      // deploy/bench-stack reads this line.
+      spdlog::info("free-running: {} decisions, progress age mean {:.1f}, max {} steps",
+                   decisions_,
+                   decisions_ ? static_cast<double>(age_sum_) / static_cast<double>(decisions_) : 0.0,
+                   age_max_);
+      SetState("done");
+    }
     return;
   }
   if (sensors_.count(t_)) Decide();

@@ -158,6 +158,7 @@ class Selector final : public dds::Service {
   std::map<RegionId, std::uint64_t> value_step_;                // step of each region's value
   std::map<std::uint64_t, std::vector<float>> free_sm_;         // SM of steps awaiting their error
   std::optional<std::uint64_t> newest_progress_;                // newest step whose progress is in
+  std::uint64_t age_sum_ = 0, age_max_ = 0, decisions_ = 0;    // progress_age of the decisions
   // Before the run has started here (no S(t) accepted yet): what came in,
   // kept for a resume.
   bool started_ = false;

@@ -37,6 +37,7 @@ WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& conf
   sm_.resize(spec.sm_dim());
   RequireReaders(sensor_writer_, TopicId::kSensorState);
   RequireReaders(transition_writer_, TopicId::kTransition);
+  Defer(transition_writer_);  // --batch-ms: the selector does not wait for it
   // TRANSIENT_LOCAL: the predictor and the selector get it whenever they join.
   const dds::WorldSpecSample sample(spec, run_id_, steps_);
   spec_writer_.Write(sample.get());

@@ -123,6 +123,39 @@ TEST_F(StackTest, LateMonitorRebuildsPartitionFromTransientLocalSplits) {
   }
 }
 
+// Checks a free-running run of `steps` steps in `rec`: every command,
+// transition and error in order, none lost, progress ages within bounds;
+// returns the largest age.
+std::uint64_t ExpectWholeFreeRun(const Recording& rec, std::uint64_t steps) {
+  const auto commands = rec.Samples("iac/motor_command");
+  const auto transitions = rec.Samples("iac/transition");
+  const auto errors = rec.Samples("iac/prediction_error");
+  EXPECT_EQ(commands.size(), steps);
+  EXPECT_EQ(transitions.size(), steps);
+  EXPECT_EQ(errors.size(), steps);
+  if (commands.size() != steps || transitions.size() != steps || errors.size() != steps) return 0;
+  std::uint64_t max_age = 0;
+  for (std::size_t t = 0; t < steps; ++t) {
+    EXPECT_EQ(commands[t].at("step"), t);
+    EXPECT_EQ(transitions[t].at("step"), t);
+    EXPECT_EQ(errors[t].at("step"), t);
+    max_age = std::max<std::uint64_t>(max_age, commands[t].at("progress_age"));
+    EXPECT_LE(commands[t].at("progress_age").get<std::uint64_t>(), t);
+    if (t > 0) {
+      // S(t) of step t's exemplar is S(t+1) of step t-1's: no step lost.
+      EXPECT_EQ(transitions[t].at("sm").back(), transitions[t - 1].at("s_next").back()) << t;
+    }
+  }
+  const auto status = rec.LastStatus();
+  EXPECT_TRUE(status.count("predictor"));
+  if (!status.count("predictor")) return max_age;
+  EXPECT_EQ(status.at("predictor").at("step"), steps);
+  EXPECT_EQ(status.at("predictor").at("refused"), 0u);
+  EXPECT_EQ(status.at("assessor").at("refused"), 0u);
+  EXPECT_EQ(status.at("selector").at("refused"), 0u);
+  return max_age;
+}
+
 TEST_F(StackTest, FreeRunningRunLearnsEveryTransitionAndReportsProgressAge) {
   // Tests that a free-running selector acts on the latest progress it has,
   // says how old it was, and that the predictor learns every step the world
@@ -131,32 +164,28 @@ TEST_F(StackTest, FreeRunningRunLearnsEveryTransitionAndReportsProgressAge) {
   stack_ = std::make_unique<Stack>(dir_, config_, domain_);
   stack_->StartAll(0.3, {{"selector", {"--mode", "free"}}});
   ExpectCleanExit(40s, kAll);
-  const Recording rec = Recording::Load(stack_->recording());
-  const auto commands = rec.Samples("iac/motor_command");
-  const auto transitions = rec.Samples("iac/transition");
-  const auto errors = rec.Samples("iac/prediction_error");
-  ASSERT_EQ(commands.size(), config_.steps);
-  ASSERT_EQ(transitions.size(), config_.steps);
-  ASSERT_EQ(errors.size(), config_.steps);
-  std::uint64_t max_age = 0;
-  for (std::size_t t = 0; t < config_.steps; ++t) {
-    ASSERT_EQ(commands[t].at("step"), t);
-    ASSERT_EQ(transitions[t].at("step"), t);
-    ASSERT_EQ(errors[t].at("step"), t);
-    max_age = std::max<std::uint64_t>(max_age, commands[t].at("progress_age"));
-    ASSERT_LE(commands[t].at("progress_age").get<std::uint64_t>(), t);
-    if (t > 0) {
-      // S(t) of step t's exemplar is S(t+1) of step t-1's: no step lost.
-      ASSERT_EQ(transitions[t].at("sm").back(), transitions[t - 1].at("s_next").back()) << t;
-    }
-  }
+  const std::uint64_t max_age = ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
   // Without waiting, the selector decides before the last step's progress.
   EXPECT_GE(max_age, 1u);
-  const auto status = rec.LastStatus();
-  ASSERT_TRUE(status.count("predictor"));
-  EXPECT_EQ(status.at("predictor").at("step"), config_.steps);
-  EXPECT_EQ(status.at("predictor").at("refused"), 0u);
-  EXPECT_EQ(status.at("selector").at("refused"), 0u);
+}
+
+TEST_F(StackTest, FreeRunningRunWithBatchesLearnsEveryTransition) {
+  // Tests that with --batch-ms (the off-critical-path streams sent many
+  // samples a packet, every 50 ms here) no transition, error or progress is
+  // lost or reordered, the last batch included, and the selector's decisions
+  // see older progress.
+  config_.steps = 3000;
+  stack_ = std::make_unique<Stack>(dir_, config_, domain_);
+  const std::vector<std::string> batch = {"--batch-ms", "50"};
+  stack_->StartAll(0.3, {{"selector", {"--mode", "free"}},
+                         {"world_bridge", batch},
+                         {"predictor", batch},
+                         {"assessor", batch}});
+  ExpectCleanExit(40s, kAll);
+  const std::uint64_t max_age = ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
+  // Two hops of 50 ms batches: the selector runs ahead of the progress by
+  // more than a few steps.
+  EXPECT_GE(max_age, 5u);
 }
 
 // A test's own writer of T, once the readers of `roles` have matched it.
