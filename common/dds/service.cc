@@ -51,7 +51,8 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
   app.add_option("--batch-ms", o.batch_ms,
                  "milliseconds between the packets of the streams off the selector's critical "
                  "path (transitions, errors, statistics, progress), many samples each; 0 sends "
-                 "each sample at once (lockstep); free-running runs go faster with 1")
+                 "each sample at once (lockstep); free-running runs go faster with 1-5 "
+                 "(deploy/bench-stack: 2)")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
