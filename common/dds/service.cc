@@ -19,12 +19,25 @@ namespace iac::dds {
 
 std::string DefaultDdsConfig() { return IAC_DEFAULT_DDS_CONFIG; }
 
+const std::string& DispatchDdsConfig() {
+  static const std::string xml =
+      "<Internal><Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHigh>64 MB</WhcHigh>"
+      "<WhcHighInit>64 MB</WhcHighInit></Watermarks></Internal>";
+  return xml;
+}
+
 void ConfigureCyclone(const std::string& xml_path, bool force) {
-  if (!force && std::getenv("CYCLONEDDS_URI") != nullptr) return;
-  if (!std::filesystem::exists(xml_path)) {
-    throw std::runtime_error("Cyclone DDS config '" + xml_path + "' does not exist");
+  const char* set = std::getenv("CYCLONEDDS_URI");
+  std::string uri;
+  if (!force && set != nullptr) {
+    uri = set;
+  } else {
+    if (!std::filesystem::exists(xml_path)) {
+      throw std::runtime_error("Cyclone DDS config '" + xml_path + "' does not exist");
+    }
+    uri = "file://" + std::filesystem::absolute(xml_path).string();
   }
-  const std::string uri = "file://" + std::filesystem::absolute(xml_path).string();
+  if (uri.find(DispatchDdsConfig()) == std::string::npos) uri += "," + DispatchDdsConfig();
   if (setenv("CYCLONEDDS_URI", uri.c_str(), 1) != 0) {
     throw std::runtime_error("cannot set CYCLONEDDS_URI");
   }

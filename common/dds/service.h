@@ -27,9 +27,17 @@ namespace iac::dds {
 // The path of the repository's loopback Cyclone XML (deploy/), compiled in.
 std::string DefaultDdsConfig();
 
+// The Cyclone settings the listener dispatch needs whatever XML is used (an
+// XML fragment): a fixed, high writer watermark, so that a write on the
+// receive thread never blocks on acknowledgements only that thread can take
+// in (docs/architecture.md, "Dispatch").
+const std::string& DispatchDdsConfig();
+
 // Points CYCLONEDDS_URI at `xml_path`: always when `force`, otherwise only if
-// it is unset (so an operator's own setting wins). Throws std::runtime_error if
-// the file is missing. Call before the first DDS entity is created.
+// it is unset (so an operator's own setting wins). Either way it then appends
+// DispatchDdsConfig() (Cyclone merges a comma-separated list, later entries
+// winning), once. Throws std::runtime_error if the file is missing. Call
+// before the first DDS entity is created.
 void ConfigureCyclone(const std::string& xml_path, bool force);
 
 // The command-line options every service takes.

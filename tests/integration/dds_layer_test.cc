@@ -209,18 +209,24 @@ TEST_F(DdsLoopbackTest, LatchedSplitsReachALateJoinerInFullStateOnlyTheLatest) {
 }
 
 TEST(DdsLayerTest, ConfigureCycloneKeepsAnOperatorsSettingUnlessForced) {
-  // Tests that CYCLONEDDS_URI is set from the flag when forced or unset, and
+  // Tests that CYCLONEDDS_URI is set from the flag when forced or unset, that
+  // the dispatch's own settings are appended once to whatever it names, and
   // that a missing XML is refused.
   const char* saved = std::getenv("CYCLONEDDS_URI");
   const std::string keep = saved ? saved : "";
+  const std::string extra = "," + dds::DispatchDdsConfig();
   setenv("CYCLONEDDS_URI", "file:///somewhere.xml", 1);
   dds::ConfigureCyclone(LoopbackXml(), false);
-  EXPECT_STREQ(std::getenv("CYCLONEDDS_URI"), "file:///somewhere.xml");
+  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), "file:///somewhere.xml" + extra);
+  dds::ConfigureCyclone(LoopbackXml(), false);  // appended once only
+  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), "file:///somewhere.xml" + extra);
   dds::ConfigureCyclone(LoopbackXml(), true);
-  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), "file://" + LoopbackXml());
+  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), "file://" + LoopbackXml() + extra);
   unsetenv("CYCLONEDDS_URI");
   dds::ConfigureCyclone(dds::DefaultDdsConfig(), false);
-  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")), "file://" + dds::DefaultDdsConfig());
+  EXPECT_EQ(std::string(std::getenv("CYCLONEDDS_URI")),
+            "file://" + dds::DefaultDdsConfig() + extra);
+  EXPECT_NE(dds::DispatchDdsConfig().find("<WhcAdaptive>false</WhcAdaptive>"), std::string::npos);
   EXPECT_THROW(dds::ConfigureCyclone("/nonexistent/cyclone.xml", true), std::runtime_error);
   if (saved) {
     setenv("CYCLONEDDS_URI", keep.c_str(), 1);
