@@ -129,15 +129,20 @@ class Service {
   // (Cyclone never runs a reader's listener twice at once: it waits until the
   // running call returns. A status written inside that listener's Poll()
   // would wait for itself.)
+  //
+  // The recorder keeps the waitset for every reader: its work per sample is
+  // slow (it writes a file) and on no one's critical path, and done on the
+  // receive thread it would leave the socket undrained during a burst (a
+  // free-running batch), which then drops datagrams: best-effort statuses
+  // are lost for good. Queued into the readers' histories, nothing is.
   template <class T>
   Reader<T> AddReader(const Topic<T>& topic) {
-    if constexpr (TopicTraits<T>::kId == TopicId::kServiceStatus) {
+    if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == kRecorder) {
       Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
       waitset_.Attach(r.condition(), 1);
       return r;
-    } else {
-      return MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_), &listener_);
     }
+    return MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_), &listener_);
   }
   // Declares that `w`, a writer of `topic`, must have matched the reader of
   // every role of the stack that subscribes to `topic` before this service is

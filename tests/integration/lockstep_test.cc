@@ -171,21 +171,21 @@ TEST_F(StackTest, FreeRunningRunLearnsEveryTransitionAndReportsProgressAge) {
 
 TEST_F(StackTest, FreeRunningRunWithBatchesLearnsEveryTransition) {
   // Tests that with --batch-ms (the off-critical-path streams sent many
-  // samples a packet, every 50 ms here) no transition, error or progress is
+  // samples a packet, every 5 ms here) no transition, error or progress is
   // lost or reordered, the last batch included, and the selector's decisions
   // see older progress.
   config_.steps = 3000;
   stack_ = std::make_unique<Stack>(dir_, config_, domain_);
-  const std::vector<std::string> batch = {"--batch-ms", "50"};
+  const std::vector<std::string> batch = {"--batch-ms", "5"};
   stack_->StartAll(0.3, {{"selector", {"--mode", "free"}},
                          {"world_bridge", batch},
                          {"predictor", batch},
                          {"assessor", batch}});
   ExpectCleanExit(40s, kAll);
   const std::uint64_t max_age = ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
-  // Two hops of 50 ms batches: the selector runs ahead of the progress by
+  // Two hops of 5 ms batches: the selector runs ahead of the progress by
   // more than a few steps.
-  EXPECT_GE(max_age, 5u);
+  EXPECT_GE(max_age, 2u);
 }
 
 // A test's own writer of T, once the readers of `roles` have matched it.
