@@ -65,7 +65,7 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
                  "milliseconds between the packets of the streams off the selector's critical "
                  "path (transitions, errors, statistics, progress), many samples each; 0 sends "
                  "each sample at once (lockstep); free-running runs go faster with 1-5 "
-                 "(deploy/bench-stack: 2)")
+                 "(deploy/bench-stack: 5)")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
