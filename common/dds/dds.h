@@ -106,8 +106,10 @@ Qos StreamQos();
 // reliable, TRANSIENT_LOCAL with a KEEP_ALL durability-service history; each
 // split is an instance of its own.
 Qos LatchedQos();
-// Per-region state (learning progress, region statistics): every sample
-// delivered, and the latest of each instance kept for late joiners.
+// State whose latest value a late joiner needs (learning progress and
+// region statistics per region instance; the sensor state, where a restarted
+// selector resumes): every sample delivered to the readers that are there,
+// and the latest of each instance kept for late joiners.
 Qos StateQos();
 // Status heartbeats: best effort, volatile, the last few per instance.
 Qos HeartbeatQos();
@@ -146,6 +148,13 @@ class Topic : public Entity {
   std::string name_;
 };
 
+// Write batching (dds_write_set_batch), for this whole process: a write
+// then only queues its message in the writer's packet, which goes out when
+// it is full or on Flush(). Writers send at once all the same (Write flushes)
+// unless they are Deferred(). Call after the first participant exists.
+void EnableWriteBatching();
+bool WriteBatching();
+
 // The untyped half of a writer: matching, for readiness checks.
 class WriterBase : public Entity {
  public:
@@ -154,6 +163,19 @@ class WriterBase : public Entity {
   std::uint32_t matched() const;
   // The user data of each matched reader (empty for readers without any).
   std::vector<std::string> MatchedReaderUserData() const;
+  // Sends what the writer has queued (write batching).
+  void Flush();
+  // With write batching on, Write() leaves the sample queued until Flush()
+  // (or until a packet is full).
+  void Defer() { deferred_ = true; }
+
+ protected:
+  void AfterWrite() {
+    if (!deferred_ && WriteBatching()) Flush();
+  }
+
+ private:
+  bool deferred_ = false;
 };
 
 // Writes samples of the generated C type T.
@@ -162,13 +184,38 @@ class Writer : public WriterBase {
  public:
   Writer(const Participant& p, const Topic<T>& topic, const Qos& qos)
       : WriterBase(p, topic.get(), qos) {}
-  void Write(const T& sample) { Check(dds_write(get(), &sample), "dds_write"); }
+  void Write(const T& sample) {
+    Check(dds_write(get(), &sample), "dds_write");
+    AfterWrite();
+  }
+};
+
+// An owned dds_listener_t with a data-available callback, for readers. The
+// callback runs on the Cyclone thread that delivers the sample: the receive
+// thread for a sample from another process, the writing thread itself for a
+// sample written in this process (so it must not block on what that writer
+// may hold).
+class Listener {
+ public:
+  // Calls `f(reader, arg)` whenever a reader with this listener gets data.
+  Listener(void (*f)(dds_entity_t reader, void* arg), void* arg);
+  Listener(const Listener&) = delete;
+  Listener& operator=(const Listener&) = delete;
+  const dds_listener_t* get() const { return l_.get(); }
+
+ private:
+  struct Deleter {
+    void operator()(dds_listener_t* l) const { dds_delete_listener(l); }
+  };
+  std::unique_ptr<dds_listener_t, Deleter> l_;
 };
 
 // The untyped half of a reader: its read condition, for waitsets.
 class ReaderBase : public Entity {
  public:
-  ReaderBase(const Participant& p, dds_entity_t topic, const Qos& qos);
+  // `listener` (may be null) is copied into the reader.
+  ReaderBase(const Participant& p, dds_entity_t topic, const Qos& qos,
+             const Listener* listener = nullptr);
   // A condition that is triggered while the reader holds any sample. It is a
   // child of the reader and goes with it.
   dds_entity_t condition() const { return condition_; }
@@ -191,8 +238,9 @@ class ReaderBase : public Entity {
 template <class T>
 class Reader : public ReaderBase {
  public:
-  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos)
-      : ReaderBase(p, topic.get(), qos) {}
+  Reader(const Participant& p, const Topic<T>& topic, const Qos& qos,
+         const Listener* listener = nullptr)
+      : ReaderBase(p, topic.get(), qos, listener) {}
 
   // Takes every sample the reader holds, calling f(const T&, const
   // dds_sample_info_t&) for each one with valid data, in the reader's order.

@@ -13,6 +13,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -26,9 +27,17 @@ namespace iac::dds {
 // The path of the repository's loopback Cyclone XML (deploy/), compiled in.
 std::string DefaultDdsConfig();
 
+// The Cyclone settings the listener dispatch needs whatever XML is used (an
+// XML fragment): a fixed, high writer watermark, so that a write on the
+// receive thread never blocks on acknowledgements only that thread can take
+// in (docs/architecture.md, "Dispatch").
+const std::string& DispatchDdsConfig();
+
 // Points CYCLONEDDS_URI at `xml_path`: always when `force`, otherwise only if
-// it is unset (so an operator's own setting wins). Throws std::runtime_error if
-// the file is missing. Call before the first DDS entity is created.
+// it is unset (so an operator's own setting wins). Either way it then appends
+// DispatchDdsConfig() (Cyclone merges a comma-separated list, later entries
+// winning), once. Throws std::runtime_error if the file is missing. Call
+// before the first DDS entity is created.
 void ConfigureCyclone(const std::string& xml_path, bool force);
 
 // The command-line options every service takes.
@@ -42,6 +51,7 @@ struct ServiceOptions {
   std::vector<std::string> stack = DefaultStack();  // roles the run consists of
   double linger = 1.0;               // seconds a service stays up once done
   double heartbeat = 0.5;            // seconds between ServiceStatus samples
+  double batch_ms = 0.0;             // >0: deferred writers send every batch_ms (free-running)
   std::string log_level = "info";
 };
 
@@ -70,10 +80,21 @@ class SignalWatcher {
   std::thread thread_;
 };
 
-// The base of every service: one participant, a waitset woken by its
-// readers and by a stop guard, and the ServiceStatus heartbeat. Single
-// threaded: Run() drives everything; only RequestStop() may come from another
-// thread.
+// The base of every service: one participant, its readers, the ServiceStatus
+// heartbeat, and the dispatch of what comes in.
+//
+// Dispatch: every reader has a data-available listener, so a sample is
+// handled on the Cyclone thread that delivered it (the receive thread: one
+// thread wake-up per hop, as ddsperf's listener mode) rather than handed to
+// a waitset thread (two). Poll() and everything else that touches the
+// service's state run under one mutex, taken by whichever thread comes
+// first; a listener that finds it taken only leaves a note (`pending_`) that
+// the holder reads before it lets go, so no thread ever blocks on it in a
+// listener. The one topic a service both writes and reads, ServiceStatus, is
+// read by Run()'s thread instead (AddReader). Run()'s thread also does the
+// heartbeat, the readiness check, the linger and the stop, and polls after
+// each wake-up. Subclasses never see more than one
+// thread at a time in Poll(), Prepared() and OnReady().
 class Service {
  public:
   Service(std::string role, const ServiceOptions& opts, const Experiment& config);
@@ -102,17 +123,45 @@ class Service {
 
   // A reader of T tagged with this service's role and run, attached to the
   // waitset.
+  // A reader of T tagged with this service's role and run, dispatched by its
+  // listener; except ServiceStatus, which this process writes too: its
+  // reader is polled by Run()'s thread, woken by the reader's condition.
+  // (Cyclone never runs a reader's listener twice at once: it waits until the
+  // running call returns. A status written inside that listener's Poll()
+  // would wait for itself.)
+  //
+  // The recorder keeps the waitset for every reader: its work per sample is
+  // slow (it writes a file) and on no one's critical path, and done on the
+  // receive thread it would leave the socket undrained during a burst (a
+  // free-running batch), which then drops datagrams: best-effort statuses
+  // are lost for good. Queued into the readers' histories, nothing is.
   template <class T>
   Reader<T> AddReader(const Topic<T>& topic) {
-    Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
-    waitset_.Attach(r.condition(), 1);
-    return r;
+    if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == kRecorder) {
+      Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
+      waitset_.Attach(r.condition(), 1);
+      return r;
+    }
+    return MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_), &listener_);
   }
   // Declares that `w`, a writer of `topic`, must have matched the reader of
   // every role of the stack that subscribes to `topic` before this service is
   // ready.
   void RequireReaders(const WriterBase& w, TopicId topic);
+  // With --batch-ms > 0: `w` sends what it wrote every batch_ms (and before
+  // each change of state, and at the end) rather than at once, many samples
+  // a packet. For streams off the selector's critical path in free-running
+  // runs; without --batch-ms nothing changes.
+  void Defer(WriterBase& w);
 
+  // Takes the WorldSpec samples `reader` holds (the predictor's and the
+  // selector's): the first valid spec of the run goes to `first(spec,
+  // steps)`; the same spec and step count as `have`/`have_steps` again is
+  // ignored; a sample of another run, a malformed spec or a different one is
+  // refused.
+  void TakeWorldSpec(Reader<iac_msgs_WorldSpec>& reader, const std::optional<WorldSpec>& have,
+                     std::uint64_t have_steps,
+                     const std::function<void(WorldSpec spec, std::uint64_t steps)>& first);
   // Refuses a malformed or foreign sample: counts it, logs it, keeps the
   // reason for the status message.
   void Refuse(TopicId topic, std::uint64_t step, const std::string& reason);
@@ -128,19 +177,35 @@ class Service {
   // Sends the status now (also done every heartbeat period).
   void PublishStatus();
 
+  // Whether the calling thread is the one running Poll() now.
+  bool InDispatch() const { return owner_.load() == std::this_thread::get_id(); }
+
   ServiceOptions opts_;
   Experiment config_;
   std::string role_;
   std::string name_;
   std::string run_id_;
   Participant participant_;  // first member: deleted last
-  WaitSet waitset_;
-  GuardCondition stop_guard_;
+  WaitSet waitset_;          // Run()'s timed wait, woken by wake_guard_
+  GuardCondition wake_guard_;  // stop requests, failures in a listener, "done"
+  Listener listener_;          // every reader's: calls Dispatch()
   Topic<iac_msgs_ServiceStatus> status_topic_;
   Writer<iac_msgs_ServiceStatus> status_writer_;
 
  private:
   bool WritersMatched();
+  static void OnDataAvailable(dds_entity_t reader, void* self);
+  // Polls under mu_ unless another thread holds it (that one polls again).
+  void Dispatch() noexcept;
+  // Polls while a listener left a note; mu_ held.
+  void Drain();
+  void Wake() noexcept;
+
+  std::mutex mu_;                        // the service's state; see the class comment
+  std::atomic<std::thread::id> owner_{};  // the thread holding mu_ for Poll()
+  std::atomic<bool> pending_{false};     // data came in since the last Poll()
+  bool dispatching_ = false;             // listeners may Poll() (within Run()); mu_
+  std::string failure_;                  // what a Poll() in a listener threw; mu_
 
   struct Requirement {
     const WriterBase* writer;
@@ -148,6 +213,8 @@ class Service {
     std::vector<std::string> tags;  // ReaderTag of each required role
   };
   std::vector<Requirement> requirements_;
+  std::vector<WriterBase*> deferred_;
+  void FlushDeferred();
   std::atomic<bool> stop_{false};
   std::string state_ = "starting";
   std::uint64_t step_ = 0, heartbeat_ = 0, received_ = 0, published_ = 0, refused_ = 0;
