@@ -709,15 +709,7 @@ void McapReader::EnsureScanned() {
   while (w.Next(ev)) {
     if (ev.in_chunk || ev.kind == Event::Kind::kChunkEnd) {
       if (ev.kind == Event::Kind::kMessage) {
-        const Timestamp t = ev.message.log_time;
-        if (st.message_count == 0) {
-          st.message_start_time = st.message_end_time = t;
-        } else {
-          st.message_start_time = std::min(st.message_start_time, t);
-          st.message_end_time = std::max(st.message_end_time, t);
-        }
-        ++st.message_count;
-        ++st.channel_message_counts[ev.message.channel_id];
+        st.CountMessage(ev.message.channel_id, ev.message.log_time);
       } else if (ev.kind == Event::Kind::kChannel) {
         st.channel_message_counts.try_emplace(ev.channel->id, 0);
       }
@@ -726,15 +718,7 @@ void McapReader::EnsureScanned() {
     if (ev.kind != Event::Kind::kMessageIndex) after_chunk = false;
     switch (ev.kind) {
       case Event::Kind::kMessage: {
-        const Timestamp t = ev.message.log_time;
-        if (st.message_count == 0) {
-          st.message_start_time = st.message_end_time = t;
-        } else {
-          st.message_start_time = std::min(st.message_start_time, t);
-          st.message_end_time = std::max(st.message_end_time, t);
-        }
-        ++st.message_count;
-        ++st.channel_message_counts[ev.message.channel_id];
+        st.CountMessage(ev.message.channel_id, ev.message.log_time);
         break;
       }
       case Event::Kind::kChannel:
@@ -1100,10 +1084,7 @@ std::vector<std::string> McapReader::Check() {
   while (w.Next(ev)) {
     if (ev.kind == Event::Kind::kMessage) {
       const Timestamp t = ev.message.log_time;
-      st.message_start_time = st.message_count == 0 ? t : std::min(st.message_start_time, t);
-      st.message_end_time = st.message_count == 0 ? t : std::max(st.message_end_time, t);
-      ++st.message_count;
-      ++st.channel_message_counts[ev.message.channel_id];
+      st.CountMessage(ev.message.channel_id, t);
       if (ev.in_chunk && open) open->messages[ev.message.channel_id].emplace_back(t, ev.inner_offset);
       continue;
     }

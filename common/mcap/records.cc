@@ -1,5 +1,6 @@
 #include "common/mcap/records.h"
 
+#include <algorithm>
 #include <cstring>
 #include <limits>
 
@@ -506,6 +507,13 @@ DataEnd ParseDataEnd(ByteSpan content) {
   DataEnd r;
   r.data_section_crc = in.U32("data_section_crc");
   return r;
+}
+
+void Statistics::CountMessage(std::uint16_t channel_id, Timestamp log_time) {
+  message_start_time = message_count == 0 ? log_time : std::min(message_start_time, log_time);
+  message_end_time = message_count == 0 ? log_time : std::max(message_end_time, log_time);
+  ++message_count;
+  ++channel_message_counts[channel_id];
 }
 
 }  // namespace iac::mcap

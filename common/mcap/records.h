@@ -169,6 +169,10 @@ struct Statistics {
   Timestamp message_end_time = 0;
   std::map<std::uint16_t, std::uint64_t> channel_message_counts;
   bool operator==(const Statistics&) const = default;
+
+  // Counts one message logged at `log_time` on `channel_id`: the total, the
+  // channel's count and the time span.
+  void CountMessage(std::uint16_t channel_id, Timestamp log_time);
 };
 
 struct Metadata {

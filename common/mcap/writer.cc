@@ -126,14 +126,7 @@ void McapWriter::Write(const Message& m) {
   if (m.channel_id == 0 || m.channel_id > channels_.size()) {
     throw std::invalid_argument("McapWriter: message on unknown channel " + std::to_string(m.channel_id));
   }
-  if (stats_.message_count == 0) {
-    stats_.message_start_time = stats_.message_end_time = m.log_time;
-  } else {
-    stats_.message_start_time = std::min(stats_.message_start_time, m.log_time);
-    stats_.message_end_time = std::max(stats_.message_end_time, m.log_time);
-  }
-  ++stats_.message_count;
-  ++stats_.channel_message_counts[m.channel_id];
+  stats_.CountMessage(m.channel_id, m.log_time);
 
   if (opt_.chunked) {
     const std::uint64_t at = chunk_.size();
