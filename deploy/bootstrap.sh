@@ -6,6 +6,7 @@
 #   deploy/bootstrap.sh test    install what is missing, build, run every test
 #                               (plus once more under AddressSanitizer and UBSan)
 #   deploy/bootstrap.sh bench   install, build (Release) and run the benchmarks
+#   deploy/bootstrap.sh format  format the tree with clang-format-14 (test checks it)
 #   deploy/bootstrap.sh build   install and build only
 #   deploy/bootstrap.sh experiment toy-room|playground|study [--quick]
 #                               the paper's experiments and the study (docs/experiments.md)
@@ -83,6 +84,8 @@ PY
     ;;
   test)
     install_deps
+    log "formatting (clang-format-14; to fix a tree: deploy/bootstrap.sh format)"
+    git ls-files '*.cc' '*.h' '*.proto' | xargs clang-format-14 --dry-run --Werror
     build build
     ctest --test-dir build --output-on-failure -j "$JOBS"
     log "again under AddressSanitizer and UBSan"
@@ -95,13 +98,17 @@ PY
     build build
     deploy/experiment "$@"
     ;;
+  format)
+    install_deps
+    git ls-files '*.cc' '*.h' '*.proto' | xargs clang-format-14 -i
+    ;;
   bench)
     install_deps
     build build-release --target iac_bench -DCMAKE_BUILD_TYPE=Release
     ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
     ;;
   *)
-    echo "usage: $0 {main|runner|test|bench|build|experiment}" >&2
+    echo "usage: $0 {main|runner|test|bench|build|experiment|format}" >&2
     exit 2
     ;;
 esac

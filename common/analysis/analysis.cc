@@ -281,9 +281,8 @@ std::vector<std::string> Table1Names() {
 }
 
 std::vector<int> Table1Flags(const Table1& t) {
-  return {t.complete,         t.near_complete,    t.nonaffordant_bite_first,
-          t.nonaffordant_bash_first, t.success_bite, t.success_bash,
-          t.bite_before_bash, t.success_bite_first};
+  return {t.complete,     t.near_complete, t.nonaffordant_bite_first, t.nonaffordant_bash_first,
+          t.success_bite, t.success_bash,  t.bite_before_bash,        t.success_bite_first};
 }
 
 }  // namespace iac::analysis

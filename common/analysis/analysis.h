@@ -54,18 +54,19 @@ struct ShiftRule {
   double f1_ratio = 0.75;
 };
 struct Shift {
-  int first_focus = -1;           // zone of the first focused window, -1 if none
+  int first_focus = -1;                        // zone of the first focused window, -1 if none
   long first_f3 = -1, first_f2_after_f3 = -1;  // window indices, -1 if none
   bool f1_focused = false;
-  double f1_share = 0.0;          // f1's share from step `window` on
+  double f1_share = 0.0;  // f1's share from step `window` on
   bool f1_avoided = false;
-  bool shift = false;             // the whole criterion
+  bool shift = false;  // the whole criterion
   // Longest run of consecutive f2-focused windows after the first f3 focus,
   // and the stricter reading: the shift with that run at least 2 windows.
   long longest_f2_run = 0;
   bool sustained = false;
 };
-Shift ClassifyShift(std::span<const int> zones, double unlearnable_share, const ShiftRule& rule = {});
+Shift ClassifyShift(std::span<const int> zones, double unlearnable_share,
+                    const ShiftRule& rule = {});
 
 // A plateau of a generalisation curve sampled every `period` actions: the
 // first evaluation i such that the `points` evaluations i..i+points-1 have a
@@ -112,16 +113,15 @@ std::vector<Peak> FindPeaks(std::span<const double> curve, const PeakRule& rule)
 // The nine curves of Fig. 8, from a run's labels (kind 0 look, 1 bite,
 // 2 bash; gaze 0 none, 1 bitable, 2 bashable; bite, bash 1 on success).
 struct Curves {
-  std::vector<double> look, bite, bash;                  // action kinds, window 100
+  std::vector<double> look, bite, bash;                        // action kinds, window 100
   std::vector<double> gaze_none, gaze_bitable, gaze_bashable;  // gaze, window 200
-  std::vector<double> bite_success, bash_success;        // successes, window 200
+  std::vector<double> bite_success, bash_success;              // successes, window 200
 };
 struct CurveWindows {
   std::size_t action = 100, gaze = 200, success = 200;
 };
-Curves MakeCurves(std::span<const int> kind, std::span<const int> gaze,
-                  std::span<const int> bite, std::span<const int> bash,
-                  const CurveWindows& windows = {});
+Curves MakeCurves(std::span<const int> kind, std::span<const int> gaze, std::span<const int> bite,
+                  std::span<const int> bash, const CurveWindows& windows = {});
 
 // The peak thresholds of Table 1's measures (docs/experiments.md).
 struct PeakRules {

@@ -48,39 +48,57 @@ std::string Join(const std::string& prefix, const std::string& name) {
 
 config::Expert::Kind ToProto(ExpertKind k) {
   switch (k) {
-    case ExpertKind::kNearestNeighbour: return config::Expert::NEAREST_NEIGHBOUR;
-    case ExpertKind::kKnn: return config::Expert::KNN;
-    case ExpertKind::kLwr: return config::Expert::LWR;
+    case ExpertKind::kNearestNeighbour:
+      return config::Expert::NEAREST_NEIGHBOUR;
+    case ExpertKind::kKnn:
+      return config::Expert::KNN;
+    case ExpertKind::kLwr:
+      return config::Expert::LWR;
   }
   Fail("expert.kind", "unknown value " + std::to_string(static_cast<int>(k)));
 }
 
 config::Policy::Kind ToProto(PolicyKind k) {
   switch (k) {
-    case PolicyKind::kIac: return config::Policy::IAC;
-    case PolicyKind::kMax: return config::Policy::MAX;
-    case PolicyKind::kRandom: return config::Policy::RANDOM;
-    case PolicyKind::kGlobalProgress: return config::Policy::GLOBAL_PROGRESS;
+    case PolicyKind::kIac:
+      return config::Policy::IAC;
+    case PolicyKind::kMax:
+      return config::Policy::MAX;
+    case PolicyKind::kRandom:
+      return config::Policy::RANDOM;
+    case PolicyKind::kGlobalProgress:
+      return config::Policy::GLOBAL_PROGRESS;
   }
   Fail("policy.kind", "unknown value " + std::to_string(static_cast<int>(k)));
 }
 
 config::Policy::Selection ToProto(SelectionRule k) {
   switch (k) {
-    case SelectionRule::kArgmax: return config::Policy::ARGMAX;
-    case SelectionRule::kProportional: return config::Policy::PROPORTIONAL;
-    case SelectionRule::kSoftmax: return config::Policy::SOFTMAX;
+    case SelectionRule::kArgmax:
+      return config::Policy::ARGMAX;
+    case SelectionRule::kProportional:
+      return config::Policy::PROPORTIONAL;
+    case SelectionRule::kSoftmax:
+      return config::Policy::SOFTMAX;
   }
   Fail("policy.selection", "unknown value " + std::to_string(static_cast<int>(k)));
 }
 
 void FromProto(config::Policy::Selection k, SelectionRule& out) {
   switch (k) {
-    case config::Policy::SELECTION_UNSPECIFIED: return;
-    case config::Policy::ARGMAX: out = SelectionRule::kArgmax; return;
-    case config::Policy::PROPORTIONAL: out = SelectionRule::kProportional; return;
-    case config::Policy::SOFTMAX: out = SelectionRule::kSoftmax; return;
-    default: break;
+    case config::Policy::SELECTION_UNSPECIFIED:
+      return;
+    case config::Policy::ARGMAX:
+      out = SelectionRule::kArgmax;
+      return;
+    case config::Policy::PROPORTIONAL:
+      out = SelectionRule::kProportional;
+      return;
+    case config::Policy::SOFTMAX:
+      out = SelectionRule::kSoftmax;
+      return;
+    default:
+      break;
   }
   Fail("policy.selection", "unknown value " + std::to_string(static_cast<int>(k)));
 }
@@ -88,23 +106,41 @@ void FromProto(config::Policy::Selection k, SelectionRule& out) {
 // Leaves `out` (the struct's default) alone for KIND_UNSPECIFIED.
 void FromProto(config::Expert::Kind k, ExpertKind& out) {
   switch (k) {
-    case config::Expert::KIND_UNSPECIFIED: return;
-    case config::Expert::NEAREST_NEIGHBOUR: out = ExpertKind::kNearestNeighbour; return;
-    case config::Expert::KNN: out = ExpertKind::kKnn; return;
-    case config::Expert::LWR: out = ExpertKind::kLwr; return;
-    default: break;  // proto3 enums are open: any number parses
+    case config::Expert::KIND_UNSPECIFIED:
+      return;
+    case config::Expert::NEAREST_NEIGHBOUR:
+      out = ExpertKind::kNearestNeighbour;
+      return;
+    case config::Expert::KNN:
+      out = ExpertKind::kKnn;
+      return;
+    case config::Expert::LWR:
+      out = ExpertKind::kLwr;
+      return;
+    default:
+      break;  // proto3 enums are open: any number parses
   }
   Fail("expert.kind", "unknown value " + std::to_string(static_cast<int>(k)));
 }
 
 void FromProto(config::Policy::Kind k, PolicyKind& out) {
   switch (k) {
-    case config::Policy::KIND_UNSPECIFIED: return;
-    case config::Policy::IAC: out = PolicyKind::kIac; return;
-    case config::Policy::MAX: out = PolicyKind::kMax; return;
-    case config::Policy::RANDOM: out = PolicyKind::kRandom; return;
-    case config::Policy::GLOBAL_PROGRESS: out = PolicyKind::kGlobalProgress; return;
-    default: break;
+    case config::Policy::KIND_UNSPECIFIED:
+      return;
+    case config::Policy::IAC:
+      out = PolicyKind::kIac;
+      return;
+    case config::Policy::MAX:
+      out = PolicyKind::kMax;
+      return;
+    case config::Policy::RANDOM:
+      out = PolicyKind::kRandom;
+      return;
+    case config::Policy::GLOBAL_PROGRESS:
+      out = PolicyKind::kGlobalProgress;
+      return;
+    default:
+      break;
   }
   Fail("policy.kind", "unknown value " + std::to_string(static_cast<int>(k)));
 }
@@ -181,9 +217,8 @@ const pb::FieldDescriptor* FindField(const std::string& path) {
     }
     const auto quoted = reason.find('"');
     const auto end = quoted == std::string::npos ? quoted : reason.find('"', quoted + 1);
-    const std::string got = end == std::string::npos
-                                ? std::string("this value")
-                                : reason.substr(quoted, end - quoted + 1);
+    const std::string got = end == std::string::npos ? std::string("this value")
+                                                     : reason.substr(quoted, end - quoted + 1);
     reason = "unknown value " + got + " (expected one of " + values + ")";
   }
   Fail(path, reason);
@@ -215,8 +250,7 @@ Json ParseStrict(std::string_view text, const std::string& source) {
   const auto begin_element = [&frames]() {
     if (!frames.empty() && !frames.back().object) ++frames.back().index;
   };
-  Json::parser_callback_t callback = [&](int /*depth*/, Json::parse_event_t event,
-                                         Json& parsed) {
+  Json::parser_callback_t callback = [&](int /*depth*/, Json::parse_event_t event, Json& parsed) {
     switch (event) {
       case Json::parse_event_t::object_start:
         begin_element();
@@ -387,8 +421,7 @@ void ApplyOverride(Json& root, const std::string& override_text) {
   }
   Json parsed = Json::parse(value, nullptr, /*allow_exceptions=*/false);
   const pb::FieldDescriptor* field = FindField(path);
-  const bool string_field =
-      field != nullptr && field->type() == pb::FieldDescriptor::TYPE_STRING;
+  const bool string_field = field != nullptr && field->type() == pb::FieldDescriptor::TYPE_STRING;
   if (parsed.is_discarded() || (string_field && !parsed.is_string())) {
     parsed = value;  // not JSON (KNN, playground), or the text of a string field
   }
@@ -546,8 +579,7 @@ void Validate(const Experiment& e) {
 
   if (e.steps == 0) Fail("steps", "must be at least 1");
   if (e.runs < 1 || e.runs > kMaxRuns) {
-    Fail("runs", "must be in [1, " + std::to_string(kMaxRuns) + "], got " +
-                     std::to_string(e.runs));
+    Fail("runs", "must be in [1, " + std::to_string(kMaxRuns) + "], got " + std::to_string(e.runs));
   }
   if (e.output.empty()) Fail("output", "must not be empty");
 
@@ -563,13 +595,13 @@ void Validate(const Experiment& e) {
   // 2 * min_child_size <= T + 1, written so that it cannot overflow.
   if (e.regions.min_child_size > t / 2 + t % 2) {
     Fail("regions.min_child_size",
-         "must be at most (split_threshold + 1) / 2 = " + std::to_string(t / 2 + t % 2) +
-             ", got " + std::to_string(e.regions.min_child_size));
+         "must be at most (split_threshold + 1) / 2 = " + std::to_string(t / 2 + t % 2) + ", got " +
+             std::to_string(e.regions.min_child_size));
   }
 
   if (e.progress.smoothing > kMaxSmoothing) {
-    Fail("progress.smoothing", "must be at most " + std::to_string(kMaxSmoothing) +
-                                   ", got " + std::to_string(e.progress.smoothing));
+    Fail("progress.smoothing", "must be at most " + std::to_string(kMaxSmoothing) + ", got " +
+                                   std::to_string(e.progress.smoothing));
   }
   if (e.progress.window < 1 || e.progress.window > kMaxWindow) {
     Fail("progress.window", "must be in [1, " + std::to_string(kMaxWindow) + "], got " +
@@ -581,8 +613,8 @@ void Validate(const Experiment& e) {
     Fail("policy.epsilon", "must be in [0, 1], got " + Fmt(p.epsilon));
   }
   if (p.candidates < 1 || p.candidates > kMaxCandidates) {
-    Fail("policy.candidates", "must be in [1, " + std::to_string(kMaxCandidates) +
-                                  "], got " + std::to_string(p.candidates));
+    Fail("policy.candidates", "must be in [1, " + std::to_string(kMaxCandidates) + "], got " +
+                                  std::to_string(p.candidates));
   }
   if (p.global_memory < 1) Fail("policy.global_memory", "must be at least 1");
   if (!(p.temperature > 0.0)) {
@@ -594,17 +626,15 @@ void Validate(const Experiment& e) {
   }
 
   // Both worlds' parameters are checked, whichever world runs.
-  const auto toy = Construct<ToyRoom>(e.toy_room, "toy_room",
-                                      *config::ToyRoom::descriptor());
-  const auto playground = Construct<Playground>(e.playground, "playground",
-                                                *config::Playground::descriptor());
+  const auto toy = Construct<ToyRoom>(e.toy_room, "toy_room", *config::ToyRoom::descriptor());
+  const auto playground =
+      Construct<Playground>(e.playground, "playground", *config::Playground::descriptor());
   const World& world = e.world == "toy_room" ? *toy : *playground;
   const std::size_t sensors = world.spec().sensor_dim();
   if (!p.sensor_weights.empty() && p.sensor_weights.size() != sensors) {
-    Fail("policy.sensor_weights",
-         "must be empty or hold one weight per sensor of " + e.world + " (" +
-             std::to_string(sensors) + "), got " +
-             std::to_string(p.sensor_weights.size()));
+    Fail("policy.sensor_weights", "must be empty or hold one weight per sensor of " + e.world +
+                                      " (" + std::to_string(sensors) + "), got " +
+                                      std::to_string(p.sensor_weights.size()));
   }
 }
 
@@ -613,8 +643,8 @@ Experiment ParseExperimentJson(std::string_view json) {
   config::ExperimentConfig proto;
   pb::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;
-  const auto status = pb::util::JsonStringToMessage(
-      pb::StringPiece(json.data(), json.size()), &proto, options);
+  const auto status =
+      pb::util::JsonStringToMessage(pb::StringPiece(json.data(), json.size()), &proto, options);
   if (!status.ok()) FailFromStatus(std::string(status.message()));
   Experiment e = FromProto(proto);
   Validate(e);
@@ -646,8 +676,7 @@ std::string ToJson(const Experiment& e) {
   std::string printed;
   const auto status = pb::util::MessageToJsonString(ToProto(e), &printed, options);
   if (!status.ok()) Fail("", "cannot print the config: " + std::string(status.message()));
-  return Normalise(*config::ExperimentConfig::descriptor(), Json::parse(printed)).dump(2) +
-         "\n";
+  return Normalise(*config::ExperimentConfig::descriptor(), Json::parse(printed)).dump(2) + "\n";
 }
 
 std::unique_ptr<World> MakeWorld(const Experiment& e) {
@@ -655,8 +684,7 @@ std::unique_ptr<World> MakeWorld(const Experiment& e) {
     return Construct<ToyRoom>(e.toy_room, "toy_room", *config::ToyRoom::descriptor());
   }
   if (e.world == "playground") {
-    return Construct<Playground>(e.playground, "playground",
-                                 *config::Playground::descriptor());
+    return Construct<Playground>(e.playground, "playground", *config::Playground::descriptor());
   }
   Fail("world", "unknown world \"" + e.world + "\" (expected toy_room or playground)");
 }

@@ -92,8 +92,7 @@ struct Experiment {
 class ConfigError : public std::runtime_error {
  public:
   ConfigError(const std::string& field, const std::string& reason)
-      : std::runtime_error(field.empty() ? reason : field + ": " + reason),
-        field_(field) {}
+      : std::runtime_error(field.empty() ? reason : field + ": " + reason), field_(field) {}
   const std::string& field() const { return field_; }
 
  private:

@@ -34,8 +34,8 @@ std::vector<Channel> ToChannels(const dds_sequence_iac_msgs_Channel& seq) {
 
 void CheckRun(const char* run_id, const std::string& expected) {
   if (View(run_id) != expected) {
-    throw SampleError("run id '" + std::string(View(run_id)) + "' is not this run's '" +
-                      expected + "'");
+    throw SampleError("run id '" + std::string(View(run_id)) + "' is not this run's '" + expected +
+                      "'");
   }
 }
 

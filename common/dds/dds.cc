@@ -61,12 +61,10 @@ Qos& Qos::TransientLocal(std::int32_t late_joiner_depth) {
   dds_qset_durability(qos_.get(), DDS_DURABILITY_TRANSIENT_LOCAL);
   if (late_joiner_depth <= 0) {
     dds_qset_durability_service(qos_.get(), 0, DDS_HISTORY_KEEP_ALL, DDS_LENGTH_UNLIMITED,
-                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
-                                DDS_LENGTH_UNLIMITED);
+                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   } else {
     dds_qset_durability_service(qos_.get(), 0, DDS_HISTORY_KEEP_LAST, late_joiner_depth,
-                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED,
-                                DDS_LENGTH_UNLIMITED);
+                                DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED, DDS_LENGTH_UNLIMITED);
   }
   return *this;
 }
@@ -148,8 +146,9 @@ std::uint32_t WriterBase::matched() const {
 std::vector<std::string> WriterBase::MatchedReaderUserData() const {
   std::vector<dds_instance_handle_t> handles(16);
   for (;;) {
-    const dds_return_t n = Check(dds_get_matched_subscriptions(get(), handles.data(), handles.size()),
-                                 "dds_get_matched_subscriptions");
+    const dds_return_t n =
+        Check(dds_get_matched_subscriptions(get(), handles.data(), handles.size()),
+              "dds_get_matched_subscriptions");
     if (static_cast<std::size_t>(n) <= handles.size()) {
       handles.resize(static_cast<std::size_t>(n));
       break;
@@ -201,8 +200,9 @@ std::string ReaderBase::WriterParticipant(dds_instance_handle_t publication) con
 }
 
 std::int32_t ReaderBase::TakeLoan(void** buf, dds_sample_info_t* info, std::int32_t n) {
-  return Check(dds_take(get(), buf, info, static_cast<std::size_t>(n), static_cast<std::uint32_t>(n)),
-               "dds_take");
+  return Check(
+      dds_take(get(), buf, info, static_cast<std::size_t>(n), static_cast<std::uint32_t>(n)),
+      "dds_take");
 }
 
 void ReaderBase::ReturnLoan(void** buf, std::int32_t n) noexcept {
@@ -214,7 +214,9 @@ void ReaderBase::ReturnLoan(void** buf, std::int32_t n) noexcept {
 GuardCondition::GuardCondition(const Participant& p)
     : Entity(dds_create_guardcondition(p.get()), "dds_create_guardcondition") {}
 
-void GuardCondition::Trigger() { Check(dds_set_guardcondition(get(), true), "dds_set_guardcondition"); }
+void GuardCondition::Trigger() {
+  Check(dds_set_guardcondition(get(), true), "dds_set_guardcondition");
+}
 
 bool GuardCondition::TakeTriggered() {
   bool triggered = false;

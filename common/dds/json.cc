@@ -16,7 +16,8 @@ nlohmann::json Floats(const dds_sequence_float& s) {
 nlohmann::json Channels(const dds_sequence_iac_msgs_Channel& s) {
   nlohmann::json a = nlohmann::json::array();
   for (std::uint32_t i = 0; i < s._length; ++i) {
-    a.push_back({{"name", View(s._buffer[i].name)}, {"lo", s._buffer[i].lo}, {"hi", s._buffer[i].hi}});
+    a.push_back(
+        {{"name", View(s._buffer[i].name)}, {"lo", s._buffer[i].lo}, {"hi", s._buffer[i].hi}});
   }
   return a;
 }
@@ -28,7 +29,8 @@ nlohmann::json ToJson(const iac_msgs_WorldSpec& m) {
   for (std::uint32_t i = 0; i < m.primitives._length; ++i) {
     const iac_msgs_Primitive& p = m.primitives._buffer[i];
     nlohmann::json dims = nlohmann::json::array();
-    for (std::uint32_t j = 0; j < p.motor_dims._length; ++j) dims.push_back(p.motor_dims._buffer[j]);
+    for (std::uint32_t j = 0; j < p.motor_dims._length; ++j)
+      dims.push_back(p.motor_dims._buffer[j]);
     prims.push_back({{"name", View(p.name)}, {"motor_dims", dims}, {"off_value", p.off_value}});
   }
   return {{"run_id", View(m.run_id)},
@@ -67,18 +69,19 @@ nlohmann::json ToJson(const iac_msgs_Transition& m) {
 }
 
 nlohmann::json ToJson(const iac_msgs_PredictionError& m) {
-  return {{"run_id", View(m.run_id)},     {"step", m.step},
-          {"region", m.region},           {"error", m.error},
-          {"progress", m.progress},       {"mean_error", m.mean_error},
+  return {{"run_id", View(m.run_id)},
+          {"step", m.step},
+          {"region", m.region},
+          {"error", m.error},
+          {"progress", m.progress},
+          {"mean_error", m.mean_error},
           {"caused_split", m.caused_split}};
 }
 
 nlohmann::json ToJson(const iac_msgs_RegionSplit& m) {
-  return {{"region", m.region},         {"run_id", View(m.run_id)},
-          {"step", m.step},             {"left", m.left},
-          {"right", m.right},           {"dim", m.dim},
-          {"cut", m.cut},               {"left_count", m.left_count},
-          {"right_count", m.right_count}};
+  return {{"region", m.region}, {"run_id", View(m.run_id)},   {"step", m.step},
+          {"left", m.left},     {"right", m.right},           {"dim", m.dim},
+          {"cut", m.cut},       {"left_count", m.left_count}, {"right_count", m.right_count}};
 }
 
 nlohmann::json ToJson(const iac_msgs_RegionStats& m) {

@@ -50,14 +50,16 @@ std::vector<std::pair<std::string, std::string>> DescribeQos(const Qos& q) {
   dds_reliability_kind_t rel;
   dds_duration_t blocking;
   if (dds_qget_reliability(q.get(), &rel, &blocking)) {
-    out.emplace_back("qos.reliability", rel == DDS_RELIABILITY_RELIABLE ? "reliable" : "best_effort");
+    out.emplace_back("qos.reliability",
+                     rel == DDS_RELIABILITY_RELIABLE ? "reliable" : "best_effort");
   } else {
     out.emplace_back("qos.reliability", "best_effort");  // the reader default
   }
   dds_durability_kind_t dur;
   const char* durs[] = {"volatile", "transient_local", "transient", "persistent"};
-  out.emplace_back("qos.durability",
-                   dds_qget_durability(q.get(), &dur) ? durs[static_cast<int>(dur) & 3] : "volatile");
+  out.emplace_back("qos.durability", dds_qget_durability(q.get(), &dur)
+                                         ? durs[static_cast<int>(dur) & 3]
+                                         : "volatile");
   dds_history_kind_t hist;
   std::int32_t depth = 1;
   if (!dds_qget_history(q.get(), &hist, &depth)) hist = DDS_HISTORY_KEEP_LAST;
@@ -70,7 +72,8 @@ std::vector<std::pair<std::string, std::string>> DescribeQos(const Qos& q) {
 }
 
 RawTopicEntity::RawTopicEntity(const Participant& p, const RawTopic& t, const Qos& qos)
-    : Entity(dds_create_topic(p.get(), t.desc, t.name.c_str(), qos.get(), nullptr), "dds_create_topic") {}
+    : Entity(dds_create_topic(p.get(), t.desc, t.name.c_str(), qos.get(), nullptr),
+             "dds_create_topic") {}
 
 std::size_t RawReader::TakeAll(
     const std::function<void(std::span<const std::uint8_t>, const dds_sample_info_t&)>& f) {
@@ -80,7 +83,8 @@ std::size_t RawReader::TakeAll(
   for (;;) {
     ddsi_serdata* data[kBatch];
     dds_sample_info_t info[kBatch];
-    const dds_return_t n = Check(dds_takecdr(get(), data, kBatch, info, DDS_ANY_STATE), "dds_takecdr");
+    const dds_return_t n =
+        Check(dds_takecdr(get(), data, kBatch, info, DDS_ANY_STATE), "dds_takecdr");
     struct Unref {
       ddsi_serdata** d;
       dds_return_t n;
@@ -115,10 +119,12 @@ std::uint64_t RawReader::LostOrRejected() const {
   dds_sample_rejected_status_t rejected{};
   Check(dds_get_sample_lost_status(get(), &lost), "dds_get_sample_lost_status");
   Check(dds_get_sample_rejected_status(get(), &rejected), "dds_get_sample_rejected_status");
-  return static_cast<std::uint64_t>(lost.total_count) + static_cast<std::uint64_t>(rejected.total_count);
+  return static_cast<std::uint64_t>(lost.total_count) +
+         static_cast<std::uint64_t>(rejected.total_count);
 }
 
-DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc, std::span<const std::uint8_t> bytes)
+DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc,
+                             std::span<const std::uint8_t> bytes)
     : desc_(desc) {
   if (bytes.size() < 4) {
     throw CdrError(std::string(desc->m_typename) + ": " + std::to_string(bytes.size()) +
@@ -128,10 +134,28 @@ DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc, std::span<const
   bool little = false;
   std::uint32_t xcdr = 0;
   switch (id) {
-    case 0x0000: case 0x0002: little = false; xcdr = 1; break;  // CDR_BE, PL_CDR_BE
-    case 0x0001: case 0x0003: little = true; xcdr = 1; break;   // CDR_LE, PL_CDR_LE
-    case 0x0006: case 0x0008: case 0x000a: little = false; xcdr = 2; break;  // (D_|PL_)CDR2_BE
-    case 0x0007: case 0x0009: case 0x000b: little = true; xcdr = 2; break;   // (D_|PL_)CDR2_LE
+    case 0x0000:
+    case 0x0002:
+      little = false;
+      xcdr = 1;
+      break;  // CDR_BE, PL_CDR_BE
+    case 0x0001:
+    case 0x0003:
+      little = true;
+      xcdr = 1;
+      break;  // CDR_LE, PL_CDR_LE
+    case 0x0006:
+    case 0x0008:
+    case 0x000a:
+      little = false;
+      xcdr = 2;
+      break;  // (D_|PL_)CDR2_BE
+    case 0x0007:
+    case 0x0009:
+    case 0x000b:
+      little = true;
+      xcdr = 2;
+      break;  // (D_|PL_)CDR2_LE
     default: {
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%04x", id);
@@ -146,8 +170,8 @@ DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc, std::span<const
   char* data = reinterpret_cast<char*>(aligned.data());
   const bool bswap = little != (std::endian::native == std::endian::little);
   std::uint32_t off = 0;
-  if (dds_stream_normalize_data(data, &off, static_cast<std::uint32_t>(size), bswap, xcdr, desc->m_ops) ==
-      nullptr) {
+  if (dds_stream_normalize_data(data, &off, static_cast<std::uint32_t>(size), bswap, xcdr,
+                                desc->m_ops) == nullptr) {
     throw CdrError(std::string(desc->m_typename) + ": the " + std::to_string(size) +
                    " bytes of CDR do not decode as this type (cut short or corrupt)");
   }
@@ -164,15 +188,24 @@ DecodedSample::~DecodedSample() {
 
 nlohmann::json SampleJson(TopicId id, const void* s) {
   switch (id) {
-    case TopicId::kWorldSpec: return ToJson(*static_cast<const iac_msgs_WorldSpec*>(s));
-    case TopicId::kSensorState: return ToJson(*static_cast<const iac_msgs_SensorState*>(s));
-    case TopicId::kMotorCommand: return ToJson(*static_cast<const iac_msgs_MotorCommand*>(s));
-    case TopicId::kTransition: return ToJson(*static_cast<const iac_msgs_Transition*>(s));
-    case TopicId::kPredictionError: return ToJson(*static_cast<const iac_msgs_PredictionError*>(s));
-    case TopicId::kRegionSplit: return ToJson(*static_cast<const iac_msgs_RegionSplit*>(s));
-    case TopicId::kRegionStats: return ToJson(*static_cast<const iac_msgs_RegionStats*>(s));
-    case TopicId::kLearningProgress: return ToJson(*static_cast<const iac_msgs_LearningProgress*>(s));
-    case TopicId::kServiceStatus: return ToJson(*static_cast<const iac_msgs_ServiceStatus*>(s));
+    case TopicId::kWorldSpec:
+      return ToJson(*static_cast<const iac_msgs_WorldSpec*>(s));
+    case TopicId::kSensorState:
+      return ToJson(*static_cast<const iac_msgs_SensorState*>(s));
+    case TopicId::kMotorCommand:
+      return ToJson(*static_cast<const iac_msgs_MotorCommand*>(s));
+    case TopicId::kTransition:
+      return ToJson(*static_cast<const iac_msgs_Transition*>(s));
+    case TopicId::kPredictionError:
+      return ToJson(*static_cast<const iac_msgs_PredictionError*>(s));
+    case TopicId::kRegionSplit:
+      return ToJson(*static_cast<const iac_msgs_RegionSplit*>(s));
+    case TopicId::kRegionStats:
+      return ToJson(*static_cast<const iac_msgs_RegionStats*>(s));
+    case TopicId::kLearningProgress:
+      return ToJson(*static_cast<const iac_msgs_LearningProgress*>(s));
+    case TopicId::kServiceStatus:
+      return ToJson(*static_cast<const iac_msgs_ServiceStatus*>(s));
   }
   return nullptr;
 }

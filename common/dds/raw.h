@@ -30,10 +30,10 @@ class CdrError : public std::runtime_error {
 
 // A topic the raw layer can record, decode and publish.
 struct RawTopic {
-  std::string name;                       // "iac/transition"
-  std::string type_name;                  // the IDL scoped name, "iac_msgs::Transition"
+  std::string name;       // "iac/transition"
+  std::string type_name;  // the IDL scoped name, "iac_msgs::Transition"
   const dds_topic_descriptor_t* desc = nullptr;
-  std::optional<TopicId> id;              // set for the stack's own topics
+  std::optional<TopicId> id;  // set for the stack's own topics
 };
 
 // The stack's nine topics, in TopicTable() order.
@@ -62,7 +62,8 @@ class RawReader : public ReaderBase {
   // Takes every sample the reader holds; calls f(bytes, info) for each one
   // with valid data (the bytes are only valid during the call). Returns the
   // count of valid samples.
-  std::size_t TakeAll(const std::function<void(std::span<const std::uint8_t>, const dds_sample_info_t&)>& f);
+  std::size_t TakeAll(
+      const std::function<void(std::span<const std::uint8_t>, const dds_sample_info_t&)>& f);
   // The endpoint GUID (GuidHex) of the matched writer `publication`; empty
   // once it is gone.
   std::string WriterGuid(dds_instance_handle_t publication) const;

@@ -1,7 +1,5 @@
 #include "common/dds/service.h"
 
-#include "common/dds/convert.h"
-
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -10,6 +8,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <optional>
+
+#include "common/dds/convert.h"
 
 #ifndef IAC_DEFAULT_DDS_CONFIG
 #error "IAC_DEFAULT_DDS_CONFIG must name the loopback Cyclone XML"
@@ -46,11 +46,14 @@ void ConfigureCyclone(const std::string& xml_path, bool force) {
 void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
   app.add_option("-c,--config", o.config_file, "experiment config (JSON, docs/configuration.md)")
       ->check(CLI::ExistingFile);
-  app.add_option("--set", o.sets, "any config field, e.g. --set progress.smoothing=25 (repeatable)");
+  app.add_option("--set", o.sets,
+                 "any config field, e.g. --set progress.smoothing=25 (repeatable)");
   app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
-  app.add_option("--run-id", o.run_id, "run id carried by every sample (default: the config's, or 'run')");
-  app.add_option("--dds-config", o.dds_config,
-                 "Cyclone DDS XML (default: $CYCLONEDDS_URI if set, else " + DefaultDdsConfig() + ")");
+  app.add_option("--run-id", o.run_id,
+                 "run id carried by every sample (default: the config's, or 'run')");
+  app.add_option(
+      "--dds-config", o.dds_config,
+      "Cyclone DDS XML (default: $CYCLONEDDS_URI if set, else " + DefaultDdsConfig() + ")");
   app.add_option("--name", o.name, "instance name in ServiceStatus (default: the role)");
   app.add_option("--stack", o.stack,
                  "roles taking part in the run; writers wait for their readers "
@@ -68,7 +71,8 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
                  "(deploy/bench-stack: 5)")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
-  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")->capture_default_str();
+  app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")
+      ->capture_default_str();
 }
 
 Experiment PrepareService(ServiceOptions& o, const std::string& role) {
@@ -157,9 +161,7 @@ void Service::RequestStop() {
   Wake();
 }
 
-void Service::OnDataAvailable(dds_entity_t, void* self) {
-  static_cast<Service*>(self)->Dispatch();
-}
+void Service::OnDataAvailable(dds_entity_t, void* self) { static_cast<Service*>(self)->Dispatch(); }
 
 void Service::Drain() {
   while (pending_.exchange(false)) Poll();
@@ -257,8 +259,8 @@ void Service::TakeWorldSpec(Reader<iac_msgs_WorldSpec>& reader,
 
 void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reason) {
   ++refused_;
-  message_ = std::string("refused ") + Info(topic).name + " step " + std::to_string(step) + ": " +
-             reason;
+  message_ =
+      std::string("refused ") + Info(topic).name + " step " + std::to_string(step) + ": " + reason;
   if (refused_ <= 20 || refused_ % 100 == 0) {
     spdlog::warn("{} (refused so far: {})", message_, refused_);
   }
@@ -295,10 +297,10 @@ void Service::PublishStatus() {
 
 int Service::Run() {
   using Clock = std::chrono::steady_clock;
-  const auto period = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(opts_.heartbeat));
-  const auto linger = std::chrono::duration_cast<Clock::duration>(
-      std::chrono::duration<double>(opts_.linger));
+  const auto period =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opts_.heartbeat));
+  const auto linger =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opts_.linger));
   auto next_beat = Clock::now();
   int code = 0;
   std::unique_lock<std::mutex> lock(mu_, std::defer_lock);
@@ -351,9 +353,9 @@ int Service::Run() {
         FlushDeferred();
         until = next_beat;
         if (!deferred_.empty()) {
-          until = std::min(until, now + std::chrono::duration_cast<Clock::duration>(
-                                            std::chrono::duration<double, std::milli>(
-                                                opts_.batch_ms)));
+          until =
+              std::min(until, now + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double, std::milli>(opts_.batch_ms)));
         }
         if (state_ == "starting") until = std::min(until, now + std::chrono::milliseconds(20));
         if (state_ == "done") until = std::min(until, done_at_ + linger);
@@ -387,10 +389,10 @@ int Service::Run() {
   return code;
 }
 
-int ServiceMain(int argc, char** argv, const std::string& role, const std::string& description,
-                const std::function<void(CLI::App&)>& add_options,
-                const std::function<std::unique_ptr<Service>(const ServiceOptions&,
-                                                             const Experiment&)>& make) {
+int ServiceMain(
+    int argc, char** argv, const std::string& role, const std::string& description,
+    const std::function<void(CLI::App&)>& add_options,
+    const std::function<std::unique_ptr<Service>(const ServiceOptions&, const Experiment&)>& make) {
   SignalWatcher signals;  // first: the DDS threads inherit its signal mask
   CLI::App app{description};
   ServiceOptions opts;

@@ -6,7 +6,6 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
-
 #include <atomic>
 #include <chrono>
 #include <cstdint>
@@ -42,16 +41,16 @@ void ConfigureCyclone(const std::string& xml_path, bool force);
 
 // The command-line options every service takes.
 struct ServiceOptions {
-  std::string name;                  // instance name in ServiceStatus (default: the role)
-  std::string config_file;           // experiment JSON (docs/configuration.md)
-  std::vector<std::string> sets;     // --set a.b=value overrides, in order
-  std::uint32_t domain = 0;          // DDS domain id
-  std::string run_id;                // overrides the config's run_id
-  std::string dds_config;            // Cyclone XML; default DefaultDdsConfig()
+  std::string name;               // instance name in ServiceStatus (default: the role)
+  std::string config_file;        // experiment JSON (docs/configuration.md)
+  std::vector<std::string> sets;  // --set a.b=value overrides, in order
+  std::uint32_t domain = 0;       // DDS domain id
+  std::string run_id;             // overrides the config's run_id
+  std::string dds_config;         // Cyclone XML; default DefaultDdsConfig()
   std::vector<std::string> stack = DefaultStack();  // roles the run consists of
-  double linger = 1.0;               // seconds a service stays up once done
-  double heartbeat = 0.5;            // seconds between ServiceStatus samples
-  double batch_ms = 0.0;             // >0: deferred writers send every batch_ms (free-running)
+  double linger = 1.0;                              // seconds a service stays up once done
+  double heartbeat = 0.5;                           // seconds between ServiceStatus samples
+  double batch_ms = 0.0;  // >0: deferred writers send every batch_ms (free-running)
   std::string log_level = "info";
 };
 
@@ -185,8 +184,8 @@ class Service {
   std::string role_;
   std::string name_;
   std::string run_id_;
-  Participant participant_;  // first member: deleted last
-  WaitSet waitset_;          // Run()'s timed wait, woken by wake_guard_
+  Participant participant_;    // first member: deleted last
+  WaitSet waitset_;            // Run()'s timed wait, woken by wake_guard_
   GuardCondition wake_guard_;  // stop requests, failures in a listener, "done"
   Listener listener_;          // every reader's: calls Dispatch()
   Topic<iac_msgs_ServiceStatus> status_topic_;
@@ -201,11 +200,11 @@ class Service {
   void Drain();
   void Wake() noexcept;
 
-  std::mutex mu_;                        // the service's state; see the class comment
+  std::mutex mu_;                         // the service's state; see the class comment
   std::atomic<std::thread::id> owner_{};  // the thread holding mu_ for Poll()
-  std::atomic<bool> pending_{false};     // data came in since the last Poll()
-  bool dispatching_ = false;             // listeners may Poll() (within Run()); mu_
-  std::string failure_;                  // what a Poll() in a listener threw; mu_
+  std::atomic<bool> pending_{false};      // data came in since the last Poll()
+  bool dispatching_ = false;              // listeners may Poll() (within Run()); mu_
+  std::string failure_;                   // what a Poll() in a listener threw; mu_
 
   struct Requirement {
     const WriterBase* writer;
@@ -228,9 +227,9 @@ class Service {
 // `add_options` declares), prepares the service, runs what `make` builds, and
 // turns every failure into a message and an exit code (2 for a bad command
 // line or config, 1 for a failure while running).
-int ServiceMain(int argc, char** argv, const std::string& role, const std::string& description,
-                const std::function<void(CLI::App&)>& add_options,
-                const std::function<std::unique_ptr<Service>(const ServiceOptions&,
-                                                             const Experiment&)>& make);
+int ServiceMain(
+    int argc, char** argv, const std::string& role, const std::string& description,
+    const std::function<void(CLI::App&)>& add_options,
+    const std::function<std::unique_ptr<Service>(const ServiceOptions&, const Experiment&)>& make);
 
 }  // namespace iac::dds

@@ -38,8 +38,8 @@ inline constexpr std::size_t kTopicCount = 9;
 // One row of the topic table.
 struct TopicInfo {
   TopicId id;
-  const char* name;                    // the DDS topic name
-  const char* type;                    // the IDL type
+  const char* name;                       // the DDS topic name
+  const char* type;                       // the IDL type
   std::vector<std::string_view> readers;  // roles that subscribe to it
 };
 
@@ -52,11 +52,11 @@ Qos TopicQos(TopicId id);
 // a writer applies to it.
 std::string ReaderTag(std::string_view role, std::string_view run_id);
 
-#define IAC_DDS_TOPIC(T, ID)                                                          \
-  template <>                                                                          \
-  struct TopicTraits<T> {                                                              \
-    static const dds_topic_descriptor_t* descriptor() { return &T##_desc; }           \
-    static constexpr TopicId kId = ID;                                                 \
+#define IAC_DDS_TOPIC(T, ID)                                                \
+  template <>                                                               \
+  struct TopicTraits<T> {                                                   \
+    static const dds_topic_descriptor_t* descriptor() { return &T##_desc; } \
+    static constexpr TopicId kId = ID;                                      \
   };
 IAC_DDS_TOPIC(iac_msgs_WorldSpec, TopicId::kWorldSpec)
 IAC_DDS_TOPIC(iac_msgs_SensorState, TopicId::kSensorState)

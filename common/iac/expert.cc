@@ -43,15 +43,24 @@ std::size_t Metric::Nearest(const ExemplarBlock& block, const float* q) const {
   const float* w = weights_.data();
   const std::size_t n = block.size(), stride = block.stride();
   switch (weights_.size()) {
-    case 1: return NearestFixed<1>(block.data(), n, stride, w, q);
-    case 2: return NearestFixed<2>(block.data(), n, stride, w, q);
-    case 3: return NearestFixed<3>(block.data(), n, stride, w, q);
-    case 4: return NearestFixed<4>(block.data(), n, stride, w, q);
-    case 5: return NearestFixed<5>(block.data(), n, stride, w, q);
-    case 6: return NearestFixed<6>(block.data(), n, stride, w, q);
-    case 7: return NearestFixed<7>(block.data(), n, stride, w, q);
-    case 8: return NearestFixed<8>(block.data(), n, stride, w, q);
-    default: break;
+    case 1:
+      return NearestFixed<1>(block.data(), n, stride, w, q);
+    case 2:
+      return NearestFixed<2>(block.data(), n, stride, w, q);
+    case 3:
+      return NearestFixed<3>(block.data(), n, stride, w, q);
+    case 4:
+      return NearestFixed<4>(block.data(), n, stride, w, q);
+    case 5:
+      return NearestFixed<5>(block.data(), n, stride, w, q);
+    case 6:
+      return NearestFixed<6>(block.data(), n, stride, w, q);
+    case 7:
+      return NearestFixed<7>(block.data(), n, stride, w, q);
+    case 8:
+      return NearestFixed<8>(block.data(), n, stride, w, q);
+    default:
+      break;
   }
   std::size_t best = 0;
   float best_d = std::numeric_limits<float>::infinity();
@@ -136,8 +145,8 @@ class KnnExpert final : public Expert {
 // intercept, clamped to the declared sensor ranges.
 class LwrExpert final : public Expert {
  public:
-  LwrExpert(const Metric& metric, const std::vector<float>& fallback, std::size_t k,
-            double ridge, const std::vector<float>& lo, const std::vector<float>& hi)
+  LwrExpert(const Metric& metric, const std::vector<float>& fallback, std::size_t k, double ridge,
+            const std::vector<float>& lo, const std::vector<float>& hi)
       : metric_(metric), fallback_(fallback), k_(k), ridge_(ridge), lo_(lo), hi_(hi) {}
   void Predict(const ExemplarBlock& block, std::span<const float> sm,
                std::span<float> out) const override {
@@ -149,8 +158,8 @@ class LwrExpert final : public Expert {
     const std::size_t d = block.sm_dim();
     const std::size_t m = rows.size();
     const auto p = static_cast<Eigen::Index>(d + 1);
-    const double h2 = std::max(
-        static_cast<double>(metric_.Distance(block.row(rows.back()), sm.data())), 1e-12);
+    const double h2 =
+        std::max(static_cast<double>(metric_.Distance(block.row(rows.back()), sm.data())), 1e-12);
     Eigen::MatrixXd x(static_cast<Eigen::Index>(m), p);
     Eigen::MatrixXd y(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(block.s_dim()));
     Eigen::VectorXd w(static_cast<Eigen::Index>(m));
@@ -205,8 +214,8 @@ std::unique_ptr<Expert> ExpertFactory::Make() const {
     case ExpertKind::kKnn:
       return std::make_unique<KnnExpert>(metric_, fallback_, params_.k);
     case ExpertKind::kLwr:
-      return std::make_unique<LwrExpert>(metric_, fallback_, params_.k, params_.lwr_ridge,
-                                         out_lo_, out_hi_);
+      return std::make_unique<LwrExpert>(metric_, fallback_, params_.k, params_.lwr_ridge, out_lo_,
+                                         out_hi_);
   }
   return nullptr;
 }

@@ -8,17 +8,13 @@ namespace iac {
 
 Learner::Learner(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
                  const ProgressParams& progress)
-    : spec_(spec),
-      region_params_(regions),
-      experts_(expert, spec),
-      assessor_(progress) {
+    : spec_(spec), region_params_(regions), experts_(expert, spec), assessor_(progress) {
   spec_.Validate();
   if (regions.split_threshold < 2) {
     throw std::invalid_argument("regions.split_threshold must be at least 2");
   }
   if (regions.min_child_size < 1 || 2 * regions.min_child_size > regions.split_threshold + 1) {
-    throw std::invalid_argument(
-        "regions.min_child_size must be in [1, (split_threshold + 1) / 2]");
+    throw std::invalid_argument("regions.min_child_size must be in [1, (split_threshold + 1) / 2]");
   }
   if (expert.k < 1) throw std::invalid_argument("expert.k must be at least 1");
   regions_.emplace_back();
@@ -55,8 +51,7 @@ void Learner::Predict(std::span<const float> sm, std::span<float> out) const {
   PredictUnchecked(partition_.Locate(sm), sm, out);
 }
 
-void Learner::PredictUnchecked(RegionId id, std::span<const float> sm,
-                               std::span<float> out) const {
+void Learner::PredictUnchecked(RegionId id, std::span<const float> sm, std::span<float> out) const {
   if (global_) {
     global_->expert->Predict(global_->block, sm, out);
   } else {
@@ -69,9 +64,9 @@ LearnResult Learner::Learn(std::span<const float> sm, std::span<const float> s_n
                            std::uint64_t step) {
   CheckSm(sm);
   if (s_next.size() != spec_.sensor_dim()) {
-    throw std::invalid_argument("S(t+1) has " + std::to_string(s_next.size()) +
-                                " values, world '" + spec_.name + "' declares " +
-                                std::to_string(spec_.sensor_dim()) + " sensors");
+    throw std::invalid_argument("S(t+1) has " + std::to_string(s_next.size()) + " values, world '" +
+                                spec_.name + "' declares " + std::to_string(spec_.sensor_dim()) +
+                                " sensors");
   }
   spec_.CheckSensors(s_next);
 

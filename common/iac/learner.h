@@ -19,10 +19,10 @@ namespace iac {
 
 // What learning one exemplar did.
 struct LearnResult {
-  RegionId region = 0;     // the region whose expert made the prediction
-  double error = 0.0;      // e_n(t+1) = ||S(t+1) − S̃(t+1)||², before learning
-  double progress = 0.0;   // the region's LP once the error is in its list
-  double mean_error = 0.0; // the region's ⟨e_n(t+1)⟩
+  RegionId region = 0;              // the region whose expert made the prediction
+  double error = 0.0;               // e_n(t+1) = ||S(t+1) − S̃(t+1)||², before learning
+  double progress = 0.0;            // the region's LP once the error is in its list
+  double mean_error = 0.0;          // the region's ⟨e_n(t+1)⟩
   std::optional<SplitEvent> split;  // set when the exemplar made the region split
 };
 
@@ -45,8 +45,7 @@ class Learner {
   // list, stores the exemplar, and splits the region if criterion C1 holds.
   // Throws std::invalid_argument naming the channel for a wrong size, a NaN
   // or a value out of the declared ranges; nothing is changed then.
-  LearnResult Learn(std::span<const float> sm, std::span<const float> s_next,
-                    std::uint64_t step);
+  LearnResult Learn(std::span<const float> sm, std::span<const float> s_next, std::uint64_t step);
 
   const WorldSpec& spec() const { return spec_; }
   const Partition& partition() const { return partition_; }
@@ -67,7 +66,7 @@ class Learner {
     ExemplarBlock block;
     std::unique_ptr<Expert> expert;
     std::vector<double> outcome_sum;  // Σ S(t+1) over the block's rows
-    std::size_t retry_at = 0;  // size at which a failed C2 search is retried
+    std::size_t retry_at = 0;         // size at which a failed C2 search is retried
   };
   void PredictUnchecked(RegionId id, std::span<const float> sm, std::span<float> out) const;
   std::optional<SplitEvent> MaybeSplit(RegionId id, std::uint64_t step);

@@ -21,12 +21,12 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
   }
   if (params.candidates < 1) throw std::invalid_argument("policy.candidates must be at least 1");
   if (!params.sensor_weights.empty() && params.sensor_weights.size() != spec.sensor_dim()) {
-    throw std::invalid_argument("policy.sensor_weights has " +
-                                std::to_string(params.sensor_weights.size()) +
-                                " weights, the world has " + std::to_string(spec.sensor_dim()) +
-                                " sensors");
+    throw std::invalid_argument(
+        "policy.sensor_weights has " + std::to_string(params.sensor_weights.size()) +
+        " weights, the world has " + std::to_string(spec.sensor_dim()) + " sensors");
   }
-  if (params.global_memory < 1) throw std::invalid_argument("policy.global_memory must be at least 1");
+  if (params.global_memory < 1)
+    throw std::invalid_argument("policy.global_memory must be at least 1");
   if (!(params.temperature > 0.0)) throw std::invalid_argument("policy.temperature must be > 0");
   plain_progress_ = params.kind == PolicyKind::kIac && !params.absolute_progress &&
                     params.progress_weight == 1.0 && params.sensor_weights.empty();
@@ -37,7 +37,8 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
 double Policy::Value(const RegionValue& v) const {
   if (params_.kind == PolicyKind::kMax) return v.mean_error;
   if (plain_progress_) return v.progress;
-  double r = params_.progress_weight * (params_.absolute_progress ? std::abs(v.progress) : v.progress);
+  double r =
+      params_.progress_weight * (params_.absolute_progress ? std::abs(v.progress) : v.progress);
   for (std::size_t i = 0; i < params_.sensor_weights.size() && i < v.mean_outcome.size(); ++i) {
     r += params_.sensor_weights[i] * v.mean_outcome[i];
   }
@@ -182,7 +183,8 @@ void Policy::Observe(std::span<const float> sm, double error) {
     memory_sm_.insert(memory_sm_.end(), sm.begin(), sm.end());
     memory_error_.push_back(error);
   } else {
-    std::copy(sm.begin(), sm.end(), memory_sm_.begin() + static_cast<std::ptrdiff_t>(memory_next_ * d));
+    std::copy(sm.begin(), sm.end(),
+              memory_sm_.begin() + static_cast<std::ptrdiff_t>(memory_next_ * d));
     memory_error_[memory_next_] = error;
   }
   memory_next_ = (memory_next_ + 1) % params_.global_memory;

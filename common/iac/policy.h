@@ -34,8 +34,8 @@ class Policy {
 
   // Chooses M(t) in context S(t) given the region partition and the regions'
   // latest values. Throws std::invalid_argument on a malformed S(t).
-  void Choose(const Partition& partition, const ProgressTable& values,
-              std::span<const float> s, Decision& out);
+  void Choose(const Partition& partition, const ProgressTable& values, std::span<const float> s,
+              Decision& out);
 
   // Tells the policy the error of the step just made (the group-2 drive keeps
   // a global error curve and a memory of recent (SM, e) pairs).

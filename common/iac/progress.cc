@@ -25,7 +25,8 @@ void ErrorWindow::Push(double error) {
   const std::uint64_t n = count_;
   double leaves_recent = 0.0, enters_older = 0.0, leaves_older = 0.0;
   if (n >= w) leaves_recent = ring_[static_cast<std::size_t>((n - w) % cap)];
-  if (n >= window_) enters_older = window_ == 0 ? error : ring_[static_cast<std::size_t>((n - window_) % cap)];
+  if (n >= window_)
+    enters_older = window_ == 0 ? error : ring_[static_cast<std::size_t>((n - window_) % cap)];
   if (n >= window_ + w) leaves_older = ring_[static_cast<std::size_t>((n - window_ - w) % cap)];
 
   if (ring_.size() < cap) {

@@ -55,15 +55,13 @@ class ErrorWindow {
 struct RegionValue {
   double progress = 0.0;
   double mean_error = 0.0;
-  std::uint64_t errors = 0;       // length of the region's error list
+  std::uint64_t errors = 0;         // length of the region's error list
   std::vector<float> mean_outcome;  // mean S(t+1) of the region's exemplars
 };
 
 class ProgressTable {
  public:
-  const RegionValue& at(RegionId id) const {
-    return id < values_.size() ? values_[id] : empty_;
-  }
+  const RegionValue& at(RegionId id) const { return id < values_.size() ? values_[id] : empty_; }
   RegionValue& Mutable(RegionId id) {
     if (id >= values_.size()) values_.resize(static_cast<std::size_t>(id) + 1);
     return values_[id];

@@ -20,8 +20,7 @@ class Rng {
  public:
   // Seeds the generator from `seed` and a `stream` number, so that the world
   // and the agent draw from independent, reproducible streams.
-  explicit Rng(std::uint64_t seed = 0, std::uint64_t stream = 0)
-      : engine_(Mix(seed, stream)) {}
+  explicit Rng(std::uint64_t seed = 0, std::uint64_t stream = 0) : engine_(Mix(seed, stream)) {}
 
   // Uniform in [0, 1), 53 random bits.
   double Uniform() {

@@ -10,9 +10,7 @@
 namespace iac {
 namespace {
 
-[[noreturn]] void Fail(const std::string& what) {
-  throw std::invalid_argument(what);
-}
+[[noreturn]] void Fail(const std::string& what) { throw std::invalid_argument(what); }
 
 std::string Fmt(double v) {
   char buf[32];
@@ -69,10 +67,13 @@ void WorldSpec::Validate() const {
     if (prim.motor_dims.empty()) Fail(where + ": no motor dimension");
     if (!std::isfinite(prim.off_value)) Fail(where + ": non-finite off value");
     for (std::size_t d : prim.motor_dims) {
-      if (d >= motors.size()) Fail(where + ": motor dimension " + std::to_string(d) + " does not exist");
-      if (PrimitiveOf(d) != static_cast<int>(p)) Fail(where + ": motor dimension " + std::to_string(d) + " belongs to two primitives");
+      if (d >= motors.size())
+        Fail(where + ": motor dimension " + std::to_string(d) + " does not exist");
+      if (PrimitiveOf(d) != static_cast<int>(p))
+        Fail(where + ": motor dimension " + std::to_string(d) + " belongs to two primitives");
       if (prim.off_value >= motors[d].lo && prim.off_value <= motors[d].hi) {
-        Fail(where + ": off value " + Fmt(prim.off_value) + " lies inside the range of motor '" + motors[d].name + "'");
+        Fail(where + ": off value " + Fmt(prim.off_value) + " lies inside the range of motor '" +
+             motors[d].name + "'");
       }
     }
   }
@@ -86,7 +87,8 @@ void WorldSpec::CheckAction(std::span<const float> m) const {
   for (std::size_t p = 0; p < primitives.size(); ++p) {
     const Primitive& prim = primitives[p];
     std::size_t off = 0;
-    for (std::size_t d : prim.motor_dims) off += (m[d] == static_cast<float>(prim.off_value)) ? 1u : 0u;
+    for (std::size_t d : prim.motor_dims)
+      off += (m[d] == static_cast<float>(prim.off_value)) ? 1u : 0u;
     if (off != 0 && off != prim.motor_dims.size()) {
       Fail("action switches primitive '" + prim.name + "' only partly off");
     }
@@ -96,23 +98,26 @@ void WorldSpec::CheckAction(std::span<const float> m) const {
     const float v = m[j];
     if (std::isnan(v)) Fail("motor '" + c.name + "' is NaN");
     const int p = PrimitiveOf(j);
-    if (p >= 0 && v == static_cast<float>(primitives[static_cast<std::size_t>(p)].off_value)) continue;
+    if (p >= 0 && v == static_cast<float>(primitives[static_cast<std::size_t>(p)].off_value))
+      continue;
     if (!(v >= static_cast<float>(c.lo) && v <= static_cast<float>(c.hi))) {
-      Fail("motor '" + c.name + "' = " + Fmt(v) + " is outside [" + Fmt(c.lo) + ", " + Fmt(c.hi) + "]");
+      Fail("motor '" + c.name + "' = " + Fmt(v) + " is outside [" + Fmt(c.lo) + ", " + Fmt(c.hi) +
+           "]");
     }
   }
 }
 
 void WorldSpec::CheckSensors(std::span<const float> s) const {
   if (s.size() != sensors.size()) {
-    Fail("sensor state has " + std::to_string(s.size()) + " values, world '" + name + "' declares " +
-         std::to_string(sensors.size()) + " sensors");
+    Fail("sensor state has " + std::to_string(s.size()) + " values, world '" + name +
+         "' declares " + std::to_string(sensors.size()) + " sensors");
   }
   for (std::size_t j = 0; j < s.size(); ++j) {
     const Channel& c = sensors[j];
     if (std::isnan(s[j])) Fail("sensor '" + c.name + "' is NaN");
     if (!(s[j] >= static_cast<float>(c.lo) && s[j] <= static_cast<float>(c.hi))) {
-      Fail("sensor '" + c.name + "' = " + Fmt(s[j]) + " is outside [" + Fmt(c.lo) + ", " + Fmt(c.hi) + "]");
+      Fail("sensor '" + c.name + "' = " + Fmt(s[j]) + " is outside [" + Fmt(c.lo) + ", " +
+           Fmt(c.hi) + "]");
     }
   }
 }

@@ -13,10 +13,10 @@
 namespace iac {
 
 struct CutChoice {
-  bool found = false;      // false if no cut leaves min_child rows each side
-  std::uint32_t dim = 0;   // SM dimension cut
-  double cut = 0.0;        // midpoint between the two sorted values it falls between
-  double cost = 0.0;       // |G1|σ(G1) + |G2|σ(G2) = SSE(G1) + SSE(G2)
+  bool found = false;          // false if no cut leaves min_child rows each side
+  std::uint32_t dim = 0;       // SM dimension cut
+  double cut = 0.0;            // midpoint between the two sorted values it falls between
+  double cost = 0.0;           // |G1|σ(G1) + |G2|σ(G2) = SSE(G1) + SSE(G2)
   std::size_t left_count = 0;  // rows with SM[dim] < cut
 };
 
@@ -27,11 +27,10 @@ struct CutChoice {
 struct SplitScratch {
   std::vector<std::uint32_t> order;
   std::vector<std::uint64_t> keys;  // (value bits, row) sort keys
-  std::vector<double> centred;  // S(t+1) rows minus their mean
-  std::vector<double> prefix;   // running sum of the sorted rows' S(t+1)
+  std::vector<double> centred;      // S(t+1) rows minus their mean
+  std::vector<double> prefix;       // running sum of the sorted rows' S(t+1)
 };
-CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child,
-                      SplitScratch& scratch);
+CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch);
 
 // Sum over rows of ||S(t+1) - mean||², computed directly (two passes); the
 // quantity C2 minimises on each side.

@@ -22,10 +22,11 @@ namespace channel_key {
 inline constexpr std::string_view kTypeName = "dds.type_name";       // "iac_msgs::Transition"
 inline constexpr std::string_view kPartition = "dds.partition";      // "" or a name
 inline constexpr std::string_view kReliability = "qos.reliability";  // "reliable" | "best_effort"
-inline constexpr std::string_view kDurability = "qos.durability";    // "volatile" | "transient_local" | ...
-inline constexpr std::string_view kHistory = "qos.history";          // "keep_last" | "keep_all"
+inline constexpr std::string_view kDurability =
+    "qos.durability";                                        // "volatile" | "transient_local" | ...
+inline constexpr std::string_view kHistory = "qos.history";  // "keep_last" | "keep_all"
 inline constexpr std::string_view kHistoryDepth = "qos.history_depth";  // "16"
-inline constexpr std::string_view kDeadline = "qos.deadline_ns";     // "" (infinite) or nanoseconds
+inline constexpr std::string_view kDeadline = "qos.deadline_ns";  // "" (infinite) or nanoseconds
 }  // namespace channel_key
 
 }  // namespace iac::mcap

@@ -40,7 +40,8 @@ class Sink {
 // or truncated.
 class FileSink final : public Sink {
  public:
-  explicit FileSink(const std::filesystem::path& path, std::size_t buffer_size = std::size_t{1} << 20);
+  explicit FileSink(const std::filesystem::path& path,
+                    std::size_t buffer_size = std::size_t{1} << 20);
   ~FileSink() override;
   FileSink(const FileSink&) = delete;
   FileSink& operator=(const FileSink&) = delete;

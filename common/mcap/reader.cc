@@ -88,7 +88,12 @@ struct Event {
 class Walker {
  public:
   Walker(Source& src, const ReaderOptions& opt, std::uint64_t start, std::uint64_t size)
-      : opt_(opt), win_(src, size), start_(start), pos_(start), size_(size), check_data_crc_(opt.validate_crcs) {}
+      : opt_(opt),
+        win_(src, size),
+        start_(start),
+        pos_(start),
+        size_(size),
+        check_data_crc_(opt.validate_crcs) {}
 
   // The file ends with a Footer and the closing magic: a record that runs
   // past the end, or a missing Data End, is damage rather than a cut.
@@ -124,8 +129,8 @@ class Walker {
   }
 
   std::string InnerAt(std::uint8_t opcode, std::uint64_t inner) const {
-    return OpcodeName(opcode) + " record at byte " + std::to_string(inner) + " of the Chunk at offset " +
-           std::to_string(chunk_offset_);
+    return OpcodeName(opcode) + " record at byte " + std::to_string(inner) +
+           " of the Chunk at offset " + std::to_string(chunk_offset_);
   }
 
   bool NextInChunk(Event& ev) {
@@ -143,16 +148,17 @@ class Walker {
       if (left < kRecordPrefixSize) {
         return Stop(ScanStatus::End::kCorrupt, chunk_offset_,
                     "Chunk at offset " + std::to_string(chunk_offset_) + ": the record at byte " +
-                        std::to_string(chunk_pos_) + " of its records is cut short (" + std::to_string(left) +
-                        " bytes left)");
+                        std::to_string(chunk_pos_) + " of its records is cut short (" +
+                        std::to_string(left) + " bytes left)");
       }
       const std::uint8_t* p = chunk_records_.data() + chunk_pos_;
       const std::uint8_t opcode = p[0];
       const std::uint64_t len = LoadU64(p + 1);
       if (len > left - kRecordPrefixSize) {
         return Stop(ScanStatus::End::kCorrupt, chunk_offset_,
-                    InnerAt(opcode, chunk_pos_) + " claims " + std::to_string(len) + " bytes but only " +
-                        std::to_string(left - kRecordPrefixSize) + " remain in the chunk");
+                    InnerAt(opcode, chunk_pos_) + " claims " + std::to_string(len) +
+                        " bytes but only " + std::to_string(left - kRecordPrefixSize) +
+                        " remain in the chunk");
       }
       const std::uint64_t inner = chunk_pos_;
       chunk_pos_ += static_cast<std::size_t>(kRecordPrefixSize + len);
@@ -179,19 +185,21 @@ class Walker {
   bool NextTopLevel(Event& ev) {
     const std::uint64_t left = size_ - pos_;
     const ScanStatus::End cut = finished_ ? ScanStatus::End::kCorrupt : ScanStatus::End::kTruncated;
-    const std::string damaged = finished_ ? " (the file ends with a Footer: a length before this point is damaged)" : "";
+    const std::string damaged =
+        finished_ ? " (the file ends with a Footer: a length before this point is damaged)" : "";
     if (left == 0) {
-      return Stop(cut, pos_,
-                  "the file ends at offset " + std::to_string(pos_) +
-                      " without a Data End record" +
-                      (finished_ ? damaged : " (the writer did not finish: killed, or still writing)"));
+      return Stop(
+          cut, pos_,
+          "the file ends at offset " + std::to_string(pos_) + " without a Data End record" +
+              (finished_ ? damaged : " (the writer did not finish: killed, or still writing)"));
     }
     if (left < kRecordPrefixSize) {
       return Stop(cut, pos_,
-                  "the file ends inside the record prefix at offset " + std::to_string(pos_) + " (" +
-                      std::to_string(left) + " of 9 bytes)" + damaged);
+                  "the file ends inside the record prefix at offset " + std::to_string(pos_) +
+                      " (" + std::to_string(left) + " of 9 bytes)" + damaged);
     }
-    if (check_data_crc_ && pos_ == start_) data_crc_.Update(win_.Get(0, start_));  // magic and Header
+    if (check_data_crc_ && pos_ == start_)
+      data_crc_.Update(win_.Get(0, start_));  // magic and Header
     const ByteSpan prefix = win_.Get(pos_, kRecordPrefixSize);
     const std::uint8_t opcode = prefix[0];
     const std::uint64_t len = LoadU64(prefix.data() + 1);
@@ -199,17 +207,19 @@ class Walker {
     const bool is_data_end = opcode == static_cast<std::uint8_t>(Opcode::kDataEnd);
     if (check_data_crc_ && !is_data_end) data_crc_.Update(prefix);
     if (opcode == 0) {
-      return Stop(ScanStatus::End::kCorrupt, at, "invalid opcode 0x00 at offset " + std::to_string(at));
+      return Stop(ScanStatus::End::kCorrupt, at,
+                  "invalid opcode 0x00 at offset " + std::to_string(at));
     }
     if (len > opt_.max_record_size) {
       return Stop(ScanStatus::End::kCorrupt, at,
-                  At(opcode, at) + " claims an absurd length of " + std::to_string(len) + " bytes (limit " +
-                      std::to_string(opt_.max_record_size) + ")");
+                  At(opcode, at) + " claims an absurd length of " + std::to_string(len) +
+                      " bytes (limit " + std::to_string(opt_.max_record_size) + ")");
     }
     if (len > left - kRecordPrefixSize) {
       return Stop(cut, at,
                   At(opcode, at) + " is cut short: it needs " + std::to_string(len) +
-                      " bytes of content, the file has " + std::to_string(left - kRecordPrefixSize) + damaged);
+                      " bytes of content, the file has " +
+                      std::to_string(left - kRecordPrefixSize) + damaged);
     }
     ev = Event{};
     ev.opcode = opcode;
@@ -248,13 +258,15 @@ class Walker {
           return true;
         case Opcode::kDataEnd: {
           const DataEnd de = ParseDataEnd(ev.content);
-          if (check_data_crc_ && de.data_section_crc != 0 && de.data_section_crc != data_crc_.value()) {
+          if (check_data_crc_ && de.data_section_crc != 0 &&
+              de.data_section_crc != data_crc_.value()) {
             // Damage that no record-level check caught (unchunked messages
             // have no CRC of their own): what was read may include it.
-            return Stop(ScanStatus::End::kCorrupt, at,
-                        At(opcode, at) + ": data section CRC mismatch (stored " + Hex32(de.data_section_crc) +
-                            ", computed " + Hex32(data_crc_.value()) +
-                            "): some record before it is damaged, and messages already read may be too");
+            return Stop(
+                ScanStatus::End::kCorrupt, at,
+                At(opcode, at) + ": data section CRC mismatch (stored " +
+                    Hex32(de.data_section_crc) + ", computed " + Hex32(data_crc_.value()) +
+                    "): some record before it is damaged, and messages already read may be too");
           }
           ev.kind = Event::Kind::kDataEnd;
           Stop(ScanStatus::End::kComplete, at, "Data End at offset " + std::to_string(at));
@@ -264,11 +276,13 @@ class Walker {
           ParseFooter(ev.content);
           if (size_ - pos_ < kMagic.size() ||
               !std::ranges::equal(win_.Get(pos_, kMagic.size()), kMagic)) {
-            return Stop(ScanStatus::End::kCorrupt, at, At(opcode, at) + ": no closing magic after it");
+            return Stop(ScanStatus::End::kCorrupt, at,
+                        At(opcode, at) + ": no closing magic after it");
           }
           ev.content = win_.Get(at + kRecordPrefixSize, len);
           ev.kind = Event::Kind::kFooter;
-          Stop(ScanStatus::End::kComplete, at, "Footer at offset " + std::to_string(at) + " (no Data End)");
+          Stop(ScanStatus::End::kComplete, at,
+               "Footer at offset " + std::to_string(at) + " (no Data End)");
           return true;
         }
         default:
@@ -306,7 +320,8 @@ class Walker {
           if (c.schema_id != 0 && !schemas_.contains(c.schema_id)) {
             return Stop(ScanStatus::End::kCorrupt, ev.offset,
                         Where(ev) + ": channel " + std::to_string(c.id) + " refers to schema " +
-                            std::to_string(c.schema_id) + ", which no earlier Schema record defines");
+                            std::to_string(c.schema_id) +
+                            ", which no earlier Schema record defines");
           }
           auto [it, fresh] = channels_.try_emplace(c.id, c);
           if (!fresh && !(it->second == c)) {
@@ -348,7 +363,8 @@ class Walker {
       if (cv.records.size() != cv.uncompressed_size) {
         return Stop(ScanStatus::End::kCorrupt, ev.offset,
                     where + ": uncompressed records of " + std::to_string(cv.records.size()) +
-                        " bytes but uncompressed_size says " + std::to_string(cv.uncompressed_size));
+                        " bytes but uncompressed_size says " +
+                        std::to_string(cv.uncompressed_size));
       }
       chunk_records_ = cv.records;
     } else if (cv.compression == "zstd") {
@@ -420,9 +436,12 @@ struct Contents {
 
 std::string ScanStatus::ToString() const {
   switch (end) {
-    case End::kComplete: return "complete (" + reason + ")";
-    case End::kTruncated: return "truncated: " + reason;
-    case End::kCorrupt: return "corrupt: " + reason;
+    case End::kComplete:
+      return "complete (" + reason + ")";
+    case End::kTruncated:
+      return "truncated: " + reason;
+    case End::kCorrupt:
+      return "corrupt: " + reason;
   }
   return reason;
 }
@@ -457,7 +476,8 @@ struct McapReader::State {
 
   void Open();
   void ReadSummary();
-  std::vector<std::uint8_t> ReadRecord(std::uint64_t offset, std::uint64_t length, std::uint8_t opcode);
+  std::vector<std::uint8_t> ReadRecord(std::uint64_t offset, std::uint64_t length,
+                                       std::uint8_t opcode);
 };
 
 void McapReader::State::Open() {
@@ -465,7 +485,8 @@ void McapReader::State::Open() {
   std::array<std::uint8_t, 8> magic{};
   const std::size_t have = static_cast<std::size_t>(std::min<std::uint64_t>(size, magic.size()));
   src->ReadAt(0, std::span<std::uint8_t>(magic.data(), have));
-  if (!std::equal(magic.begin(), magic.begin() + static_cast<std::ptrdiff_t>(have), kMagic.begin())) {
+  if (!std::equal(magic.begin(), magic.begin() + static_cast<std::ptrdiff_t>(have),
+                  kMagic.begin())) {
     std::string got;
     for (std::size_t i = 0; i < have; ++i) {
       char b[4];
@@ -476,14 +497,16 @@ void McapReader::State::Open() {
   }
   if (have < magic.size()) {
     data_start = size;
-    open_stop = ScanStatus{ScanStatus::End::kTruncated, 0,
-                           "the file ends inside the leading magic (" + std::to_string(have) + " of 8 bytes)"};
+    open_stop = ScanStatus{
+        ScanStatus::End::kTruncated, 0,
+        "the file ends inside the leading magic (" + std::to_string(have) + " of 8 bytes)"};
     summary_problem = "the file is cut short";
     return;
   }
   if (size < magic.size() + kRecordPrefixSize) {
     data_start = size;
-    open_stop = ScanStatus{ScanStatus::End::kTruncated, 8, "the file ends inside the Header record prefix"};
+    open_stop =
+        ScanStatus{ScanStatus::End::kTruncated, 8, "the file ends inside the Header record prefix"};
     summary_problem = "the file is cut short";
     return;
   }
@@ -501,9 +524,10 @@ void McapReader::State::Open() {
   }
   if (len > left) {
     data_start = size;
-    open_stop = ScanStatus{ScanStatus::End::kTruncated, 8,
-                           "Header record at offset 8 is cut short: it needs " + std::to_string(len) +
-                               " bytes of content, the file has " + std::to_string(left)};
+    open_stop =
+        ScanStatus{ScanStatus::End::kTruncated, 8,
+                   "Header record at offset 8 is cut short: it needs " + std::to_string(len) +
+                       " bytes of content, the file has " + std::to_string(left)};
     summary_problem = "the file is cut short";
     return;
   }
@@ -531,11 +555,13 @@ void McapReader::State::ReadSummary() {
   src->ReadAt(footer_at, tail);
   if (!std::equal(kMagic.begin(), kMagic.end(), tail.end() - kMagic.size())) {
     if (summary_problem.empty()) {
-      summary_problem = "the file does not end with the closing magic (cut short, or still being written)";
+      summary_problem =
+          "the file does not end with the closing magic (cut short, or still being written)";
     }
     return;
   }
-  if (tail[0] != static_cast<std::uint8_t>(Opcode::kFooter) || LoadU64(tail.data() + 1) != kFooterContentSize) {
+  if (tail[0] != static_cast<std::uint8_t>(Opcode::kFooter) ||
+      LoadU64(tail.data() + 1) != kFooterContentSize) {
     if (summary_problem.empty()) summary_problem = "no Footer record before the closing magic";
     return;
   }
@@ -548,11 +574,13 @@ void McapReader::State::ReadSummary() {
     return;
   }
   if (f.summary_start < data_start || f.summary_start > footer_at) {
-    summary_problem = "Footer.summary_start (" + std::to_string(f.summary_start) + ") is outside the file";
+    summary_problem =
+        "Footer.summary_start (" + std::to_string(f.summary_start) + ") is outside the file";
     footer.reset();
     return;
   }
-  if (f.summary_offset_start != 0 && (f.summary_offset_start < f.summary_start || f.summary_offset_start > footer_at)) {
+  if (f.summary_offset_start != 0 &&
+      (f.summary_offset_start < f.summary_start || f.summary_offset_start > footer_at)) {
     summary_problem = "Footer.summary_offset_start (" + std::to_string(f.summary_offset_start) +
                       ") is outside the summary";
     footer.reset();
@@ -593,7 +621,8 @@ void McapReader::State::ReadSummary() {
       summary_problem = At(opcode, at) + " in the summary runs past the Footer";
       return;
     }
-    const ByteSpan content = ByteSpan(bytes).subspan(pos + kRecordPrefixSize, static_cast<std::size_t>(len));
+    const ByteSpan content =
+        ByteSpan(bytes).subspan(pos + kRecordPrefixSize, static_cast<std::size_t>(len));
     refs.push_back(RecordRef{opcode, at, kRecordPrefixSize + len});
     pos += static_cast<std::size_t>(kRecordPrefixSize + len);
     const bool in_offsets = at >= offsets_at;
@@ -657,9 +686,11 @@ void McapReader::State::ReadSummary() {
 
 std::vector<std::uint8_t> McapReader::State::ReadRecord(std::uint64_t offset, std::uint64_t length,
                                                         std::uint8_t opcode) {
-  if (length < kRecordPrefixSize || offset > size || length > size - offset || length > opt.max_record_size) {
+  if (length < kRecordPrefixSize || offset > size || length > size - offset ||
+      length > opt.max_record_size) {
     throw McapError("MCAP: the index points at a " + OpcodeName(opcode) + " record at offset " +
-                    std::to_string(offset) + " (" + std::to_string(length) + " bytes) outside the file");
+                    std::to_string(offset) + " (" + std::to_string(length) +
+                    " bytes) outside the file");
   }
   std::vector<std::uint8_t> rec(static_cast<std::size_t>(length));
   src->ReadAt(offset, rec);
@@ -671,7 +702,8 @@ std::vector<std::uint8_t> McapReader::State::ReadRecord(std::uint64_t offset, st
   return rec;
 }
 
-McapReader::McapReader(std::unique_ptr<Source> source, ReaderOptions options) : s_(std::make_unique<State>()) {
+McapReader::McapReader(std::unique_ptr<Source> source, ReaderOptions options)
+    : s_(std::make_unique<State>()) {
   if (!source) throw std::invalid_argument("McapReader: null source");
   s_->src = std::move(source);
   s_->opt = options;
@@ -750,8 +782,8 @@ void McapReader::EnsureScanned() {
       case Event::Kind::kAttachment: {
         const Attachment a = ParseAttachment(ev.content);
         ++st.attachment_count;
-        c.attachment_indexes.push_back(
-            AttachmentIndex{ev.offset, ev.length, a.log_time, a.create_time, a.data.size(), a.name, a.media_type});
+        c.attachment_indexes.push_back(AttachmentIndex{
+            ev.offset, ev.length, a.log_time, a.create_time, a.data.size(), a.name, a.media_type});
         break;
       }
       case Event::Kind::kMetadata: {
@@ -846,7 +878,9 @@ bool MessageCursor::Next() {
 
 const ScanStatus& MessageCursor::status() const { return impl_->walker.status(); }
 
-MessageCursor McapReader::Messages() { return MessageCursor(std::make_unique<MessageCursor::Impl>(s_->MakeWalker())); }
+MessageCursor McapReader::Messages() {
+  return MessageCursor(std::make_unique<MessageCursor::Impl>(s_->MakeWalker()));
+}
 
 ScanStatus McapReader::ForEachMessage(const std::function<bool(const MessageView&)>& fn) {
   MessageCursor c = Messages();
@@ -859,7 +893,8 @@ ScanStatus McapReader::ForEachMessage(const std::function<bool(const MessageView
 std::vector<Metadata> McapReader::ReadMetadata() {
   std::vector<Metadata> out;
   for (const MetadataIndex& mi : metadata_indexes()) {
-    const auto content = s_->ReadRecord(mi.offset, mi.length, static_cast<std::uint8_t>(Opcode::kMetadata));
+    const auto content =
+        s_->ReadRecord(mi.offset, mi.length, static_cast<std::uint8_t>(Opcode::kMetadata));
     try {
       out.push_back(ParseMetadata(content));
     } catch (const FormatError& e) {
@@ -872,7 +907,8 @@ std::vector<Metadata> McapReader::ReadMetadata() {
 std::vector<Attachment> McapReader::ReadAttachments() {
   std::vector<Attachment> out;
   for (const AttachmentIndex& ai : attachment_indexes()) {
-    const auto content = s_->ReadRecord(ai.offset, ai.length, static_cast<std::uint8_t>(Opcode::kAttachment));
+    const auto content =
+        s_->ReadRecord(ai.offset, ai.length, static_cast<std::uint8_t>(Opcode::kAttachment));
     std::uint32_t stored = 0, computed = 0;
     try {
       out.push_back(ParseAttachment(content, &stored, &computed));
@@ -934,9 +970,9 @@ std::string FormatTimestamp(Timestamp t) {
   std::tm tm{};
   gmtime_r(&secs, &tm);
   char b[96];
-  std::snprintf(b, sizeof b, "%04d-%02d-%02dT%02d:%02d:%02d.%09lluZ (%llu.%09llu)", tm.tm_year + 1900,
-                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, nanos,
-                static_cast<unsigned long long>(t / 1000000000u), nanos);
+  std::snprintf(b, sizeof b, "%04d-%02d-%02dT%02d:%02d:%02d.%09lluZ (%llu.%09llu)",
+                tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec,
+                nanos, static_cast<unsigned long long>(t / 1000000000u), nanos);
   return b;
 }
 
@@ -985,8 +1021,10 @@ std::string FormatInfo(const FileInfo& fi) {
     if (fi.uncompressed_bytes > 0) {
       char r[32];
       std::snprintf(r, sizeof r, "%.1f %%",
-                    100.0 * static_cast<double>(fi.compressed_bytes) / static_cast<double>(fi.uncompressed_bytes));
-      o << ", " << bytes(fi.compressed_bytes) << " of " << bytes(fi.uncompressed_bytes) << " (" << r << ")";
+                    100.0 * static_cast<double>(fi.compressed_bytes) /
+                        static_cast<double>(fi.uncompressed_bytes));
+      o << ", " << bytes(fi.compressed_bytes) << " of " << bytes(fi.uncompressed_bytes) << " (" << r
+        << ")";
     }
   }
   o << "\n";
@@ -1055,9 +1093,9 @@ std::vector<std::string> McapReader::Check() {
       }
     }
     if (oc.ci.message_start_time != lo || oc.ci.message_end_time != hi) {
-      problem(where + ": message_start_time/end_time " + std::to_string(oc.ci.message_start_time) + "/" +
-              std::to_string(oc.ci.message_end_time) + " but its messages span " + std::to_string(lo) + "/" +
-              std::to_string(hi));
+      problem(where + ": message_start_time/end_time " + std::to_string(oc.ci.message_start_time) +
+              "/" + std::to_string(oc.ci.message_end_time) + " but its messages span " +
+              std::to_string(lo) + "/" + std::to_string(hi));
     }
     for (auto& [ch, list] : oc.messages) {
       const auto it = oc.indexes.find(ch);
@@ -1069,14 +1107,18 @@ std::vector<std::string> McapReader::Check() {
       auto b = it->second.records;
       std::sort(a.begin(), a.end());
       std::sort(b.begin(), b.end());
-      if (a != b) problem(where + ": the Message Index of channel " + std::to_string(ch) + " does not match its messages");
+      if (a != b)
+        problem(where + ": the Message Index of channel " + std::to_string(ch) +
+                " does not match its messages");
     }
     for (const auto& [ch, mi] : oc.indexes) {
       if (!oc.messages.contains(ch)) {
-        problem(where + ": Message Index for channel " + std::to_string(ch) + ", which has no message in it");
+        problem(where + ": Message Index for channel " + std::to_string(ch) +
+                ", which has no message in it");
       }
     }
-    oc.ci.message_index_length = oc.index_end == 0 ? 0 : oc.index_end - (oc.ci.chunk_start_offset + oc.ci.chunk_length);
+    oc.ci.message_index_length =
+        oc.index_end == 0 ? 0 : oc.index_end - (oc.ci.chunk_start_offset + oc.ci.chunk_length);
     chunks.push_back(oc.ci);
     open.reset();
   };
@@ -1085,19 +1127,22 @@ std::vector<std::string> McapReader::Check() {
     if (ev.kind == Event::Kind::kMessage) {
       const Timestamp t = ev.message.log_time;
       st.CountMessage(ev.message.channel_id, t);
-      if (ev.in_chunk && open) open->messages[ev.message.channel_id].emplace_back(t, ev.inner_offset);
+      if (ev.in_chunk && open)
+        open->messages[ev.message.channel_id].emplace_back(t, ev.inner_offset);
       continue;
     }
     if (ev.kind == Event::Kind::kChannel) {
       st.channel_message_counts.try_emplace(ev.channel->id, 0);
       continue;
     }
-    if (ev.in_chunk || ev.kind == Event::Kind::kSchema || ev.kind == Event::Kind::kChunkEnd) continue;
+    if (ev.in_chunk || ev.kind == Event::Kind::kSchema || ev.kind == Event::Kind::kChunkEnd)
+      continue;
     if (ev.kind == Event::Kind::kMessageIndex && open) {
       try {
         MessageIndex mi = ParseMessageIndex(ev.content);
         if (open->indexes.contains(mi.channel_id)) {
-          problem(At(ev.opcode, ev.offset) + ": a second Message Index for channel " + std::to_string(mi.channel_id));
+          problem(At(ev.opcode, ev.offset) + ": a second Message Index for channel " +
+                  std::to_string(mi.channel_id));
         }
         open->ci.message_index_offsets[mi.channel_id] = ev.offset;
         open->index_end = ev.offset + ev.length;
@@ -1127,8 +1172,8 @@ std::vector<std::string> McapReader::Check() {
       case Event::Kind::kAttachment: {
         const Attachment a = ParseAttachment(ev.content);
         ++st.attachment_count;
-        attachments.push_back(
-            AttachmentIndex{ev.offset, ev.length, a.log_time, a.create_time, a.data.size(), a.name, a.media_type});
+        attachments.push_back(AttachmentIndex{ev.offset, ev.length, a.log_time, a.create_time,
+                                              a.data.size(), a.name, a.media_type});
         break;
       }
       case Event::Kind::kMetadata: {
@@ -1163,8 +1208,8 @@ std::vector<std::string> McapReader::Check() {
       at += n;
     }
     if (crc.value() != data_end->data_section_crc) {
-      problem("data section CRC mismatch (Data End says " + Hex32(data_end->data_section_crc) + ", computed " +
-              Hex32(crc.value()) + ")");
+      problem("data section CRC mismatch (Data End says " + Hex32(data_end->data_section_crc) +
+              ", computed " + Hex32(crc.value()) + ")");
     }
   }
 
@@ -1187,11 +1232,12 @@ std::vector<std::string> McapReader::Check() {
   } else if (!(*sum.statistics == st)) {
     const Statistics& a = *sum.statistics;
     std::ostringstream d;
-    d << "summary statistics differ from the data: messages " << a.message_count << " vs " << st.message_count
-      << ", schemas " << a.schema_count << " vs " << st.schema_count << ", channels " << a.channel_count << " vs "
-      << st.channel_count << ", attachments " << a.attachment_count << " vs " << st.attachment_count
-      << ", metadata " << a.metadata_count << " vs " << st.metadata_count << ", chunks " << a.chunk_count
-      << " vs " << st.chunk_count << ", times " << a.message_start_time << "-" << a.message_end_time << " vs "
+    d << "summary statistics differ from the data: messages " << a.message_count << " vs "
+      << st.message_count << ", schemas " << a.schema_count << " vs " << st.schema_count
+      << ", channels " << a.channel_count << " vs " << st.channel_count << ", attachments "
+      << a.attachment_count << " vs " << st.attachment_count << ", metadata " << a.metadata_count
+      << " vs " << st.metadata_count << ", chunks " << a.chunk_count << " vs " << st.chunk_count
+      << ", times " << a.message_start_time << "-" << a.message_end_time << " vs "
       << st.message_start_time << "-" << st.message_end_time << ", per-channel counts "
       << (a.channel_message_counts == st.channel_message_counts ? "equal" : "differ");
     problem(d.str());
@@ -1209,8 +1255,10 @@ std::vector<std::string> McapReader::Check() {
       }
     }
   }
-  if (sum.attachment_indexes != attachments) problem("attachment indexes do not match the attachments");
-  if (sum.metadata_indexes != metadata) problem("metadata indexes do not match the metadata records");
+  if (sum.attachment_indexes != attachments)
+    problem("attachment indexes do not match the attachments");
+  if (sum.metadata_indexes != metadata)
+    problem("metadata indexes do not match the metadata records");
 
   // Records grouped by opcode, and Summary Offsets that cover each group.
   std::set<std::uint8_t> seen;
@@ -1234,7 +1282,8 @@ std::vector<std::string> McapReader::Check() {
     const auto it = groups.find(so.group_opcode);
     if (it == groups.end() || it->second.first != so.group_start ||
         it->second.second - it->second.first != so.group_length) {
-      problem("the Summary Offset for " + OpcodeName(so.group_opcode) + " does not match its group");
+      problem("the Summary Offset for " + OpcodeName(so.group_opcode) +
+              " does not match its group");
     }
   }
   return problems;

@@ -109,7 +109,7 @@ struct FileInfo {
   std::string summary_problem;  // why the summary was not used (empty if it was)
   ScanStatus scan;              // when scanned: where the data ends
   Statistics statistics;
-  std::vector<TopicInfo> topics;  // by channel id
+  std::vector<TopicInfo> topics;                               // by channel id
   std::map<std::string, std::uint64_t> chunks_by_compression;  // "" for uncompressed
   std::uint64_t compressed_bytes = 0;                          // chunks' records fields
   std::uint64_t uncompressed_bytes = 0;

@@ -77,7 +77,8 @@ class Out {
   }
   void EndLength(std::size_t at) {
     const std::uint32_t n = Len32(buf_.size() - at - 4, "map");
-    for (int i = 0; i < 4; ++i) buf_[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(n >> (8 * i));
+    for (int i = 0; i < 4; ++i)
+      buf_[at + static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(n >> (8 * i));
   }
 
   std::vector<std::uint8_t>& buf_;
@@ -154,21 +155,36 @@ class In {
 
 std::string OpcodeName(std::uint8_t opcode) {
   switch (opcode) {
-    case 0x01: return "Header";
-    case 0x02: return "Footer";
-    case 0x03: return "Schema";
-    case 0x04: return "Channel";
-    case 0x05: return "Message";
-    case 0x06: return "Chunk";
-    case 0x07: return "Message Index";
-    case 0x08: return "Chunk Index";
-    case 0x09: return "Attachment";
-    case 0x0A: return "Attachment Index";
-    case 0x0B: return "Statistics";
-    case 0x0C: return "Metadata";
-    case 0x0D: return "Metadata Index";
-    case 0x0E: return "Summary Offset";
-    case 0x0F: return "Data End";
+    case 0x01:
+      return "Header";
+    case 0x02:
+      return "Footer";
+    case 0x03:
+      return "Schema";
+    case 0x04:
+      return "Channel";
+    case 0x05:
+      return "Message";
+    case 0x06:
+      return "Chunk";
+    case 0x07:
+      return "Message Index";
+    case 0x08:
+      return "Chunk Index";
+    case 0x09:
+      return "Attachment";
+    case 0x0A:
+      return "Attachment Index";
+    case 0x0B:
+      return "Statistics";
+    case 0x0C:
+      return "Metadata";
+    case 0x0D:
+      return "Metadata Index";
+    case 0x0E:
+      return "Summary Offset";
+    case 0x0F:
+      return "Data End";
     default: {
       static constexpr char kHex[] = "0123456789abcdef";
       std::string s = "opcode 0x";
@@ -227,7 +243,8 @@ void AppendMessage(std::vector<std::uint8_t>& out, const Message& r) {
   if (!r.data.empty()) std::memcpy(p + 31, r.data.data(), r.data.size());
 }
 
-void AppendChunkPrefix(std::vector<std::uint8_t>& out, const ChunkView& r, std::uint64_t records_size) {
+void AppendChunkPrefix(std::vector<std::uint8_t>& out, const ChunkView& r,
+                       std::uint64_t records_size) {
   const std::size_t start = out.size();
   {
     Out o(out, Opcode::kChunk);
@@ -343,8 +360,8 @@ Header ParseHeader(ByteSpan content) {
 
 Footer ParseFooter(ByteSpan content) {
   if (content.size() != kFooterContentSize) {
-    throw FormatError("a Footer has " + std::to_string(kFooterContentSize) + " bytes of content, not " +
-                      std::to_string(content.size()));
+    throw FormatError("a Footer has " + std::to_string(kFooterContentSize) +
+                      " bytes of content, not " + std::to_string(content.size()));
   }
   In in(content);
   Footer r;
@@ -432,7 +449,8 @@ ChunkIndex ParseChunkIndex(ByteSpan content) {
   return r;
 }
 
-Attachment ParseAttachment(ByteSpan content, std::uint32_t* stored_crc, std::uint32_t* computed_crc) {
+Attachment ParseAttachment(ByteSpan content, std::uint32_t* stored_crc,
+                           std::uint32_t* computed_crc) {
   In in(content);
   Attachment r;
   r.log_time = in.U64("log_time");

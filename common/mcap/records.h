@@ -28,7 +28,8 @@ inline constexpr std::uint64_t kRecordPrefixSize = 9;
 // Footer content: summary_start, summary_offset_start, summary_crc.
 inline constexpr std::uint64_t kFooterContentSize = 20;
 // Footer record plus the closing magic: the fixed-size tail of a finished file.
-inline constexpr std::uint64_t kFileTailSize = kRecordPrefixSize + kFooterContentSize + kMagic.size();
+inline constexpr std::uint64_t kFileTailSize =
+    kRecordPrefixSize + kFooterContentSize + kMagic.size();
 
 enum class Opcode : std::uint8_t {
   kHeader = 0x01,
@@ -210,7 +211,8 @@ void AppendMessage(std::vector<std::uint8_t>& out, const Message& r);
 // Only the record's prefix and fields before `records`: the caller appends
 // the `records` bytes (chunk.records is ignored; its size is taken from
 // `records_size`). This lets a writer stream a large chunk without a copy.
-void AppendChunkPrefix(std::vector<std::uint8_t>& out, const ChunkView& r, std::uint64_t records_size);
+void AppendChunkPrefix(std::vector<std::uint8_t>& out, const ChunkView& r,
+                       std::uint64_t records_size);
 void AppendMessageIndex(std::vector<std::uint8_t>& out, const MessageIndex& r);
 void AppendChunkIndex(std::vector<std::uint8_t>& out, const ChunkIndex& r);
 // The CRC is computed over the content fields before it when `with_crc`.

@@ -27,7 +27,8 @@ McapWriter::McapWriter(std::unique_ptr<Sink> sink, WriterOptions options)
   Emit(scratch_);
 }
 
-std::unique_ptr<McapWriter> McapWriter::Create(const std::filesystem::path& path, WriterOptions options) {
+std::unique_ptr<McapWriter> McapWriter::Create(const std::filesystem::path& path,
+                                               WriterOptions options) {
   return std::make_unique<McapWriter>(std::make_unique<FileSink>(path), std::move(options));
 }
 
@@ -70,12 +71,14 @@ std::uint16_t McapWriter::AddSchema(const std::string& name, const std::string& 
                    ByteSpan(reinterpret_cast<const std::uint8_t*>(data.data()), data.size()));
 }
 
-std::uint16_t McapWriter::AddSchema(const std::string& name, const std::string& encoding, ByteSpan data) {
+std::uint16_t McapWriter::AddSchema(const std::string& name, const std::string& encoding,
+                                    ByteSpan data) {
   CheckOpen();
   for (const Schema& s : schemas_) {
     if (s.name == name && s.encoding == encoding && std::ranges::equal(s.data, data)) return s.id;
   }
-  if (schemas_.size() >= kMaxIds) throw std::invalid_argument("McapWriter: more than 65535 schemas");
+  if (schemas_.size() >= kMaxIds)
+    throw std::invalid_argument("McapWriter: more than 65535 schemas");
   Schema s;
   s.id = static_cast<std::uint16_t>(schemas_.size() + 1);
   s.name = name;
@@ -94,13 +97,15 @@ std::uint16_t McapWriter::AddSchema(const std::string& name, const std::string& 
 }
 
 std::uint16_t McapWriter::AddChannel(std::uint16_t schema_id, const std::string& topic,
-                                     const std::string& message_encoding, const KeyValueMap& metadata) {
+                                     const std::string& message_encoding,
+                                     const KeyValueMap& metadata) {
   CheckOpen();
   if (schema_id > schemas_.size()) {
     throw std::invalid_argument("McapWriter: channel " + topic + " refers to unknown schema " +
                                 std::to_string(schema_id));
   }
-  if (channels_.size() >= kMaxIds) throw std::invalid_argument("McapWriter: more than 65535 channels");
+  if (channels_.size() >= kMaxIds)
+    throw std::invalid_argument("McapWriter: more than 65535 channels");
   Channel c;
   c.id = static_cast<std::uint16_t>(channels_.size() + 1);
   c.schema_id = schema_id;
@@ -124,7 +129,8 @@ std::uint16_t McapWriter::AddChannel(std::uint16_t schema_id, const std::string&
 void McapWriter::Write(const Message& m) {
   CheckOpen();
   if (m.channel_id == 0 || m.channel_id > channels_.size()) {
-    throw std::invalid_argument("McapWriter: message on unknown channel " + std::to_string(m.channel_id));
+    throw std::invalid_argument("McapWriter: message on unknown channel " +
+                                std::to_string(m.channel_id));
   }
   stats_.CountMessage(m.channel_id, m.log_time);
 
@@ -147,7 +153,8 @@ void McapWriter::Write(const Message& m) {
     AppendMessage(scratch_, m);
     Emit(scratch_);
   }
-  if (opt_.flush_period.count() > 0 && std::chrono::steady_clock::now() - last_flush_ >= opt_.flush_period) {
+  if (opt_.flush_period.count() > 0 &&
+      std::chrono::steady_clock::now() - last_flush_ >= opt_.flush_period) {
     Flush();
   }
 }
@@ -300,7 +307,8 @@ void McapWriter::WriteSummaryAndFooter() {
     const std::size_t at = s.size();
     append_all();
     if (s.size() > at) {
-      groups.push_back(SummaryOffset{static_cast<std::uint8_t>(op), summary_start + at, s.size() - at});
+      groups.push_back(
+          SummaryOffset{static_cast<std::uint8_t>(op), summary_start + at, s.size() - at});
     }
   };
   group(Opcode::kSchema, [&] {
@@ -325,7 +333,8 @@ void McapWriter::WriteSummaryAndFooter() {
   if (opt_.crcs) {
     // From the summary's first byte through the footer's summary_offset_start.
     const std::uint32_t crc = ComputeCrc32(ByteSpan(s).first(s.size() - 4));
-    for (std::size_t i = 0; i < 4; ++i) s[s.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
+    for (std::size_t i = 0; i < 4; ++i)
+      s[s.size() - 4 + i] = static_cast<std::uint8_t>(crc >> (8 * i));
   }
   s.insert(s.end(), kMagic.begin(), kMagic.end());
   Emit(s);

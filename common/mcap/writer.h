@@ -12,8 +12,8 @@
 #pragma once
 
 #include <chrono>
-#include <exception>
 #include <cstdint>
+#include <exception>
 #include <filesystem>
 #include <memory>
 #include <string>
@@ -60,7 +60,8 @@ class McapWriter {
   // Writes the magic and the Header to `sink` at once.
   McapWriter(std::unique_ptr<Sink> sink, WriterOptions options = {});
   // Creates or truncates `path` (a FileSink).
-  static std::unique_ptr<McapWriter> Create(const std::filesystem::path& path, WriterOptions options = {});
+  static std::unique_ptr<McapWriter> Create(const std::filesystem::path& path,
+                                            WriterOptions options = {});
   // Closes the file if Close() was not called; errors are lost then.
   ~McapWriter();
   McapWriter(const McapWriter&) = delete;
@@ -70,7 +71,8 @@ class McapWriter {
   // data = the IDL text) and returns its id (1, 2, ...). An identical schema
   // registered before returns the same id.
   std::uint16_t AddSchema(const std::string& name, const std::string& encoding, ByteSpan data);
-  std::uint16_t AddSchema(const std::string& name, const std::string& encoding, const std::string& data);
+  std::uint16_t AddSchema(const std::string& name, const std::string& encoding,
+                          const std::string& data);
   // Registers a channel on `topic` and returns its id (1, 2, ...).
   // `schema_id` is 0 (no schema) or an id from AddSchema; throws
   // std::invalid_argument otherwise.

@@ -1,5 +1,7 @@
 #include "common/runner/runner.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -8,7 +10,6 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <thread>
-#include <unistd.h>
 
 namespace iac {
 
@@ -16,8 +17,8 @@ Runner::Runner(const Experiment& config, std::uint64_t seed) : config_(config), 
   Validate(config_);
   world_ = MakeWorld(config_);
   world_->Reset(seed_);
-  learner_ = std::make_unique<Learner>(world_->spec(), config_.expert, config_.regions,
-                                       config_.progress);
+  learner_ =
+      std::make_unique<Learner>(world_->spec(), config_.expert, config_.regions, config_.progress);
   policy_ = std::make_unique<Policy>(config_.policy, config_.progress, world_->spec(), seed_);
 }
 
@@ -69,8 +70,14 @@ RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
     }
     if (r.split) stats.splits.push_back(*r.split);
     if (sink) {
-      StepRow row{.step = t, .m = d.action, .s = s, .s_next = s_next, .region = r.region,
-                  .error = r.error, .progress = r.progress, .greedy = d.greedy,
+      StepRow row{.step = t,
+                  .m = d.action,
+                  .s = s,
+                  .s_next = s_next,
+                  .region = r.region,
+                  .error = r.error,
+                  .progress = r.progress,
+                  .greedy = d.greedy,
                   .labels = labels};
       sink->OnStep(row);
       if (r.split) sink->OnSplit(*r.split);
@@ -134,10 +141,14 @@ void CsvTraceWriter::OnSplit(const SplitEvent& sp) {
 namespace {
 
 nlohmann::json SplitJson(const SplitEvent& sp, const std::vector<std::string>& dims) {
-  return {{"step", sp.step},   {"parent", sp.parent},
-          {"left", sp.left},   {"right", sp.right},
-          {"dim", sp.dim},     {"dim_name", sp.dim < dims.size() ? dims[sp.dim] : ""},
-          {"cut", sp.cut},     {"left_count", sp.left_count},
+  return {{"step", sp.step},
+          {"parent", sp.parent},
+          {"left", sp.left},
+          {"right", sp.right},
+          {"dim", sp.dim},
+          {"dim_name", sp.dim < dims.size() ? dims[sp.dim] : ""},
+          {"cut", sp.cut},
+          {"left_count", sp.left_count},
           {"right_count", sp.right_count}};
 }
 
@@ -148,12 +159,14 @@ nlohmann::json StatsJson(const RunStats& stats, const WorldSpec& spec) {
   j["seed"] = stats.seed;
   j["steps"] = stats.steps;
   j["seconds"] = stats.seconds;
-  j["steps_per_second"] = stats.seconds > 0 ? static_cast<double>(stats.steps) / stats.seconds : 0.0;
+  j["steps_per_second"] =
+      stats.seconds > 0 ? static_cast<double>(stats.steps) / stats.seconds : 0.0;
   j["regions"] = stats.regions;
   j["splits"] = stats.splits.size();
   j["memory_bytes"] = stats.memory_bytes;
   j["final_mean_error"] = stats.final_mean_error;
-  j["first_split"] = stats.splits.empty() ? nlohmann::json(nullptr) : SplitJson(stats.splits[0], dims);
+  j["first_split"] =
+      stats.splits.empty() ? nlohmann::json(nullptr) : SplitJson(stats.splits[0], dims);
   nlohmann::json shares;
   for (std::size_t l = 0; l < stats.label_names.size(); ++l) {
     std::size_t values = 0;
@@ -164,7 +177,8 @@ nlohmann::json StatsJson(const RunStats& stats, const WorldSpec& spec) {
       for (auto c : w) total += c;
       nlohmann::json row = nlohmann::json::array();
       for (std::size_t v = 0; v < values; ++v) {
-        row.push_back(v < w.size() && total ? static_cast<double>(w[v]) / static_cast<double>(total) : 0.0);
+        row.push_back(v < w.size() && total ? static_cast<double>(w[v]) / static_cast<double>(total)
+                                            : 0.0);
       }
       rows.push_back(row);
     }
@@ -248,7 +262,8 @@ std::vector<RunStats> RunBatch(const Experiment& config, const std::filesystem::
   for (auto& th : pool) th.join();
   for (std::uint32_t i = 0; i < runs; ++i) {
     if (!errors[i].empty()) {
-      throw std::runtime_error("run with seed " + std::to_string(config.seed + i) + " failed: " + errors[i]);
+      throw std::runtime_error("run with seed " + std::to_string(config.seed + i) +
+                               " failed: " + errors[i]);
     }
   }
   if (runs > 1) {

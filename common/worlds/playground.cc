@@ -117,8 +117,9 @@ void Playground::CheckMove(std::span<const float> m) const {
   // The spec declares its primitives exclusive; CheckAction does not enforce
   // that, so an action that both bites and bashes is refused here.
   if (m[kDepth] != kOff && m[kStrength] != kOff) {
-    Fail("action uses primitives 'bash' and 'bite' together; world 'playground' declares them "
-         "exclusive (set bash_strength and bash_angle, or crouch_depth, to -1)");
+    Fail(
+        "action uses primitives 'bash' and 'bite' together; world 'playground' declares them "
+        "exclusive (set bash_strength and bash_angle, or crouch_depth, to -1)");
   }
 }
 

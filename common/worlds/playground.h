@@ -40,9 +40,7 @@ class Playground final : public World {
   void Reset(std::uint64_t seed) override;
   std::span<const float> sensors() const override { return state_; }
   void Act(std::span<const float> m) override;
-  std::vector<std::string> LabelNames() const override {
-    return {"kind", "gaze", "bite", "bash"};
-  }
+  std::vector<std::string> LabelNames() const override { return {"kind", "gaze", "bite", "bash"}; }
   void Label(std::span<const float> m, std::span<const float> s_next,
              std::span<int> out) const override;
 

@@ -18,8 +18,8 @@ std::string Fmt(double v) {
 }
 
 [[noreturn]] void BadParam(const char* field, const char* rule, double value) {
-  throw std::invalid_argument(std::string("toy_room.") + field + " must be " + rule +
-                              " (got " + Fmt(value) + ")");
+  throw std::invalid_argument(std::string("toy_room.") + field + " must be " + rule + " (got " +
+                              Fmt(value) + ")");
 }
 
 void CheckParams(const ToyRoomParams& p) {

@@ -41,8 +41,8 @@ void Assessor::TakeSplits() {
       if (split_regions_.count(s.parent)) {
         throw dds::SampleError("region " + std::to_string(s.parent) + " is already split");
       }
-      if (s.step < next_step_) throw dds::SampleError("stale: the assessor is at step " +
-                                                      std::to_string(next_step_));
+      if (s.step < next_step_)
+        throw dds::SampleError("stale: the assessor is at step " + std::to_string(next_step_));
       for (auto [it, end] = splits_.equal_range(s.parent); it != end; ++it) {
         if (it->second.step == s.step) throw dds::SampleError("duplicate split");
       }
@@ -60,8 +60,8 @@ void Assessor::TakeErrors() {
       dds::CheckRun(m.run_id, run_id_);
       dds::CheckFinite(m.error, "error");
       if (m.error < 0) throw dds::SampleError("negative error");
-      if (m.step < next_step_) throw dds::SampleError("stale: the assessor is at step " +
-                                                      std::to_string(next_step_));
+      if (m.step < next_step_)
+        throw dds::SampleError("stale: the assessor is at step " + std::to_string(next_step_));
       if (split_regions_.count(m.region)) {
         throw dds::SampleError("region " + std::to_string(m.region) + " is no longer a leaf");
       }

@@ -41,8 +41,7 @@ class Assessor final : public dds::Service {
   // Returns whether `p`, an error of `step`, could be applied now; refuses
   // it and returns false when it can never be.
   bool Usable(std::uint64_t step, const Pending& p, const SplitEvent** split);
-  void Publish(RegionId region, std::uint64_t step, double error, RegionId step_region,
-               bool split);
+  void Publish(RegionId region, std::uint64_t step, double error, RegionId step_region, bool split);
 
   dds::Topic<iac_msgs_PredictionError> error_topic_;
   dds::Reader<iac_msgs_PredictionError> error_reader_;
@@ -52,9 +51,9 @@ class Assessor final : public dds::Service {
   dds::Writer<iac_msgs_LearningProgress> progress_writer_;
 
   ProgressAssessor assessor_;
-  std::set<RegionId> split_regions_;              // regions that are no longer leaves
+  std::set<RegionId> split_regions_;                      // regions that are no longer leaves
   std::map<std::uint64_t, std::vector<Pending>> errors_;  // by step
-  std::multimap<RegionId, SplitEvent> splits_;    // received, not yet applied, by parent
+  std::multimap<RegionId, SplitEvent> splits_;            // received, not yet applied, by parent
   std::uint64_t next_step_ = 0;
 };
 

@@ -1,5 +1,7 @@
 #include "services/experiments/experiments.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -11,7 +13,6 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
-#include <unistd.h>
 
 namespace iac::experiments {
 namespace fs = std::filesystem;
@@ -116,9 +117,8 @@ void Log(const std::string& tag, const std::string& msg) {
 Experiment Resolve(const CommonOptions& o, std::vector<std::string> more) {
   std::vector<std::string> sets = o.sets;
   sets.insert(sets.end(), more.begin(), more.end());
-  return LoadExperiment(o.config_file.empty() ? std::nullopt
-                                              : std::optional<fs::path>(o.config_file),
-                        sets);
+  return LoadExperiment(
+      o.config_file.empty() ? std::nullopt : std::optional<fs::path>(o.config_file), sets);
 }
 
 }  // namespace
@@ -188,8 +188,8 @@ RunRecord RunToFolder(const Experiment& config, std::uint64_t seed, const fs::pa
     g << "step,mse\n";
     for (std::size_t i = 0; i < rec.mse.size(); ++i) {
       char b[64];
-      std::snprintf(b, sizeof b, "%llu,%.17g\n",
-                    static_cast<unsigned long long>(i * eval_period), rec.mse[i]);
+      std::snprintf(b, sizeof b, "%llu,%.17g\n", static_cast<unsigned long long>(i * eval_period),
+                    rec.mse[i]);
       g << b;
     }
     WriteText(dir / "generalisation.csv", g.str());
@@ -207,9 +207,9 @@ struct ToySummary {
   std::vector<double> plateau_t, plateau_mse, paper_t, paper_mse;
   std::vector<std::vector<double>> level_t;  // per level: steps of the runs that reached it
   std::vector<double> final_mse;
-  std::vector<double> mean_curve;            // mean MSE per evaluation
+  std::vector<double> mean_curve;                           // mean MSE per evaluation
   double shift = 0, sustained = 0, f1 = 0, f2 = 0, f3 = 0;  // shares (after the first shift window)
-  std::vector<std::array<double, 3>> shares_over_time;  // mean per 1000-step window
+  std::vector<std::array<double, 3>> shares_over_time;      // mean per 1000-step window
   double seconds = 0;
 };
 
@@ -228,7 +228,8 @@ ToySummary SummariseToy(const std::string& name, const std::vector<RunRecord>& r
   const std::size_t tw = 1000;
   for (const RunRecord& r : recs) {
     s.seconds += r.seconds;
-    for (std::size_t i = 0; i < r.mse.size(); ++i) s.mean_curve[i] += r.mse[i] / static_cast<double>(recs.size());
+    for (std::size_t i = 0; i < r.mse.size(); ++i)
+      s.mean_curve[i] += r.mse[i] / static_cast<double>(recs.size());
     if (!r.mse.empty()) s.final_mse.push_back(r.mse.back());
     const auto p = analysis::FindPlateau(r.mse, rules.plateau_relative);
     if (p.found) {
@@ -254,7 +255,9 @@ ToySummary SummariseToy(const std::string& name, const std::vector<RunRecord>& r
     const auto w = analysis::WindowShares(r.zone, 3, tw);
     if (s.shares_over_time.size() < w.size()) s.shares_over_time.resize(w.size(), {0, 0, 0});
     for (std::size_t i = 0; i < w.size(); ++i) {
-      for (int z = 0; z < 3; ++z) s.shares_over_time[i][static_cast<std::size_t>(z)] += w[i][static_cast<std::size_t>(z)] / static_cast<double>(recs.size());
+      for (int z = 0; z < 3; ++z)
+        s.shares_over_time[i][static_cast<std::size_t>(z)] +=
+            w[i][static_cast<std::size_t>(z)] / static_cast<double>(recs.size());
     }
   }
   s.shift = recs.empty() ? 0 : shifts / static_cast<double>(recs.size());
@@ -316,8 +319,9 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
   const Experiment base = Resolve(o, {"world=toy_room", "steps=" + std::to_string(o.steps)});
   const auto test = analysis::MakeZoneTestSet(base.toy_room, rules.test_seed, rules.test_size, 1);
   fs::create_directories(o.out);
-  Log("toy-room", "f2 test set: " + std::to_string(test.size()) + " transitions of a random run (seed " +
-                      std::to_string(rules.test_seed) + ")");
+  Log("toy-room", "f2 test set: " + std::to_string(test.size()) +
+                      " transitions of a random run (seed " + std::to_string(rules.test_seed) +
+                      ")");
 
   // The typical runs (runner layout), for Fig. 4, 5 and 6.
   std::map<std::string, ToySummary> sums;
@@ -336,7 +340,8 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
               "sustained_shift,first_focus,f1_share\n";
   for (const std::string& policy : o.policies) {
     Experiment cfg = base;
-    cfg = Resolve(o, {"world=toy_room", "steps=" + std::to_string(o.steps), "policy.kind=" + policy});
+    cfg =
+        Resolve(o, {"world=toy_room", "steps=" + std::to_string(o.steps), "policy.kind=" + policy});
     Log("toy-room", policy + ": typical run, seed " + std::to_string(o.seed));
     RunToFolder(cfg, o.seed, o.out / ("typical_" + policy), &test, period);
     BatchOptions b;
@@ -348,7 +353,8 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
     b.eval_period = period;
     const auto t0 = std::chrono::steady_clock::now();
     const auto recs = RunBatch(cfg, b);
-    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ToySummary s = SummariseToy(policy, recs, rules, base.toy_room.unlearnable_share, period);
     for (const RunRecord& r : recs) {
       for (std::size_t i = 0; i < r.mse.size(); ++i) {
@@ -372,8 +378,8 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
                << (p.found ? std::to_string(p.index * period) : "") << ','
                << (p.found ? F(p.mse, 6) : "") << ','
                << (q.found ? std::to_string(q.index * period) : "") << ','
-               << (q.found ? F(q.mse, 6) : "") << ',' << F(r.mse.back(), 6) << ','
-               << sh.shift << ',' << sh.sustained << ',' << sh.first_focus << ',' << F(sh.f1_share, 4) << '\n';
+               << (q.found ? F(q.mse, 6) : "") << ',' << F(r.mse.back(), 6) << ',' << sh.shift
+               << ',' << sh.sustained << ',' << sh.first_focus << ',' << F(sh.f1_share, 4) << '\n';
     }
     Json j = ToyJson(s, rules);
     j["wall_seconds"] = wall;
@@ -387,7 +393,8 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
   md << "Runs: " << o.runs << " per policy, seeds " << o.seed << "-" << o.seed + o.runs - 1 << ", "
      << o.steps << " actions each; f2 test set of " << test.size()
      << " transitions; generalisation every " << period << " actions.\n\n";
-  md << "| policy | plateau t (ours) | MSE at plateau (ours) | plateau found | paper's rule: t | paper's rule: MSE | final MSE |\n";
+  md << "| policy | plateau t (ours) | MSE at plateau (ours) | plateau found | paper's rule: t | "
+        "paper's rule: MSE | final MSE |\n";
   md << "|---|---|---|---|---|---|---|\n";
   for (const auto& [name, s] : sums) {
     md << "| " << name << " | " << MeanStd(s.plateau_t, 4) << " | " << MeanStd(s.plateau_mse, 3)
@@ -396,7 +403,8 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
   }
   md << "| paper IAC | 4583 ± 452 | 0.089 ± 0.009 (printed 0.89) | 100 runs | | | |\n";
   md << "| paper RANDOM | 11980 ± 561 | 0.096 ± 0.004 (printed 0.96) | 100 runs | | | |\n\n";
-  md << "Steps to reach an f2 MSE level (mean ± std over the runs that reach it; reached/runs):\n\n";
+  md << "Steps to reach an f2 MSE level (mean ± std over the runs that reach it; "
+        "reached/runs):\n\n";
   md << "| policy |";
   for (double l : rules.mse_levels) md << " MSE ≤ " << F(l) << " |";
   md << "\n|---|";
@@ -405,19 +413,22 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
   for (const auto& [name, s] : sums) {
     md << "| " << name << " |";
     for (std::size_t l = 0; l < rules.mse_levels.size(); ++l) {
-      md << " " << MeanStd(s.level_t[l], 4) << " (" << s.level_t[l].size() << "/" << s.runs << ") |";
+      md << " " << MeanStd(s.level_t[l], 4) << " (" << s.level_t[l].size() << "/" << s.runs
+         << ") |";
     }
     md << "\n";
   }
-  md << "\nMean f2 MSE at a few times:\n\n| policy | t=1000 | t=3000 | t=5000 | t=10000 | t=" << o.steps
-     << " |\n|---|---|---|---|---|---|\n";
+  md << "\nMean f2 MSE at a few times:\n\n| policy | t=1000 | t=3000 | t=5000 | t=10000 | t="
+     << o.steps << " |\n|---|---|---|---|---|---|\n";
   for (const auto& [name, s] : sums) {
-    md << "| " << name << " | " << F(MseAt(s, 1000, period), 3) << " | " << F(MseAt(s, 3000, period), 3)
-       << " | " << F(MseAt(s, 5000, period), 3) << " | " << F(MseAt(s, 10000, period), 3) << " | "
-       << F(MseAt(s, o.steps, period), 3) << " |\n";
+    md << "| " << name << " | " << F(MseAt(s, 1000, period), 3) << " | "
+       << F(MseAt(s, 3000, period), 3) << " | " << F(MseAt(s, 5000, period), 3) << " | "
+       << F(MseAt(s, 10000, period), 3) << " | " << F(MseAt(s, o.steps, period), 3) << " |\n";
   }
-  md << "\nTime share per zone (f1/f2/f3), mean over runs, in 1000-step windows (every other window shown), and the f3 → f2 shift:\n\n";
-  md << "| policy | f1/f2/f3 after step 500 | runs with f3 → f2, f1 avoided | the same, f2 focus ≥ 2 windows | f1/f2/f3 per window 0-1k, 2-3k, 4-5k, ... |\n|---|---|---|---|---|\n";
+  md << "\nTime share per zone (f1/f2/f3), mean over runs, in 1000-step windows (every other "
+        "window shown), and the f3 → f2 shift:\n\n";
+  md << "| policy | f1/f2/f3 after step 500 | runs with f3 → f2, f1 avoided | the same, f2 focus ≥ "
+        "2 windows | f1/f2/f3 per window 0-1k, 2-3k, 4-5k, ... |\n|---|---|---|---|---|\n";
   for (const auto& [name, s] : sums) {
     char b[64];
     std::snprintf(b, sizeof b, "%.2f/%.2f/%.2f", s.f1, s.f2, s.f3);
@@ -430,7 +441,8 @@ int ToyRoomExperiment(const ToyRoomOptions& o) {
   WriteText(o.out / "results.md", md.str());
   WriteText(o.out / "results.json", results.dump(2) + "\n");
   std::fprintf(stdout, "%s", md.str().c_str());
-  Log("toy-room", "tables in " + (o.out / "results.md").string() + ", results.json, runs.csv, "
+  Log("toy-room", "tables in " + (o.out / "results.md").string() +
+                      ", results.json, runs.csv, "
                       "generalisation.csv, zone_shares.csv; typical runs in typical_<POLICY>/");
   return 0;
 }
@@ -463,7 +475,9 @@ PlaySummary SummarisePlay(const std::string& name, const std::vector<RunRecord>&
     const auto c = analysis::MakeCurves(r.kind, r.gaze, r.bite, r.bash);
     const auto t = analysis::MeasureTable1(analysis::DetectPeaks(c));
     const double n = static_cast<double>(recs.size());
-    auto top = [](const std::vector<double>& v) { return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end()); };
+    auto top = [](const std::vector<double>& v) {
+      return v.empty() ? 0.0 : *std::max_element(v.begin(), v.end());
+    };
     s.max_bite_success += top(c.bite_success) / n;
     s.max_bash_success += top(c.bash_success) / n;
     s.max_gaze_bitable += top(c.gaze_bitable) / n;
@@ -471,12 +485,14 @@ PlaySummary SummarisePlay(const std::string& name, const std::vector<RunRecord>&
     s.per_run.push_back(t);
     s.peaks.push_back(static_cast<double>(t.peaks));
     const auto f = analysis::Table1Flags(t);
-    for (std::size_t i = 0; i < f.size(); ++i) s.flags[i] += f[i] / static_cast<double>(recs.size());
+    for (std::size_t i = 0; i < f.size(); ++i)
+      s.flags[i] += f[i] / static_cast<double>(recs.size());
     s.structure += t.Structure() / static_cast<double>(recs.size());
     const auto w = analysis::WindowShares(r.kind, 3, 1500);
     if (s.kind_over_time.size() < w.size()) s.kind_over_time.resize(w.size(), {0, 0, 0});
     for (std::size_t i = 0; i < w.size(); ++i) {
-      for (std::size_t z = 0; z < 3; ++z) s.kind_over_time[i][z] += w[i][z] / static_cast<double>(recs.size());
+      for (std::size_t z = 0; z < 3; ++z)
+        s.kind_over_time[i][z] += w[i][z] / static_cast<double>(recs.size());
     }
   }
   return s;
@@ -489,8 +505,10 @@ Json PlayJson(const PlaySummary& s) {
   const auto names = analysis::Table1Names();
   for (std::size_t i = 0; i < s.flags.size(); ++i) j["yes_share"][names[i + 1]] = s.flags[i];
   j["structure_share"] = s.structure;
-  j["mean_of_run_maxima"] = {{"bite", s.max_bite}, {"gaze_bitable", s.max_gaze_bitable},
-                             {"bite_success", s.max_bite_success}, {"bash_success", s.max_bash_success}};
+  j["mean_of_run_maxima"] = {{"bite", s.max_bite},
+                             {"gaze_bitable", s.max_gaze_bitable},
+                             {"bite_success", s.max_bite_success},
+                             {"bash_success", s.max_bash_success}};
   Json over = Json::array();
   for (const auto& w : s.kind_over_time) over.push_back({w[0], w[1], w[2]});
   j["kind_share_per_1500_steps"] = over;
@@ -528,7 +546,8 @@ Json Table1Json(const analysis::Table1& t) {
   return j;
 }
 
-const char* kPaperTable1[] = {"9.67", "34 %", "53 %", "93 %", "57 %", "100 %", "78 %", "92 %", "77 %"};
+const char* kPaperTable1[] = {"9.67",  "34 %", "53 %", "93 %", "57 %",
+                              "100 %", "78 %", "92 %", "77 %"};
 
 }  // namespace
 
@@ -548,7 +567,8 @@ int PlaygroundExperiment(const PlaygroundOptions& o) {
   b.label = "playground RANDOM";
   t0 = std::chrono::steady_clock::now();
   const auto rnd = RunBatch(random_cfg, b);
-  const double wall_random = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double wall_random =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const PlaySummary s = SummarisePlay("IAC", recs);
   const PlaySummary r = SummarisePlay("RANDOM", rnd);
 
@@ -566,7 +586,8 @@ int PlaygroundExperiment(const PlaygroundOptions& o) {
   const RunRecord tr = RunToFolder(cfg, tseed, o.out / "typical", nullptr, 0);
   const auto tp = analysis::DetectPeaks(analysis::MakeCurves(tr.kind, tr.gaze, tr.bite, tr.bash));
   WritePeaks(o.out / "typical" / "peaks.csv", tp);
-  WriteText(o.out / "typical" / "table1.json", Table1Json(analysis::MeasureTable1(tp)).dump(2) + "\n");
+  WriteText(o.out / "typical" / "table1.json",
+            Table1Json(analysis::MeasureTable1(tp)).dump(2) + "\n");
 
   std::ofstream runs_csv(o.out / "runs.csv");
   runs_csv << "policy,seed,peaks,complete,near_complete,nonaff_bite_first,nonaff_bash_first,"
@@ -595,7 +616,8 @@ int PlaygroundExperiment(const PlaygroundOptions& o) {
     md << "| " << names[i + 1] << " | " << kPaperTable1[i + 1] << " | " << Pct(s.flags[i]) << " | "
        << Pct(r.flags[i]) << " |\n";
   }
-  md << "| structure: (3) and (6) and (7) | | " << Pct(s.structure) << " | " << Pct(r.structure) << " |\n\n";
+  md << "| structure: (3) and (6) and (7) | | " << Pct(s.structure) << " | " << Pct(r.structure)
+     << " |\n\n";
   md << "Action kinds (look/bite/bash), mean share per 1500-step window, IAC: ";
   for (const auto& w : s.kind_over_time) {
     char b2[48];
@@ -603,7 +625,11 @@ int PlaygroundExperiment(const PlaygroundOptions& o) {
     md << b2;
   }
   char mx[256];
-  std::snprintf(mx, sizeof mx, "\n\nHighest value of each run's curve, mean over runs (IAC): bite %.2f, gaze at the bitable object %.2f, successful bite %.3f, successful bash %.3f (peak heights: 0.6, 0.3, 0.15, 0.15)", s.max_bite, s.max_gaze_bitable, s.max_bite_success, s.max_bash_success);
+  std::snprintf(mx, sizeof mx,
+                "\n\nHighest value of each run's curve, mean over runs (IAC): bite %.2f, gaze at "
+                "the bitable object %.2f, successful bite %.3f, successful bash %.3f (peak "
+                "heights: 0.6, 0.3, 0.15, 0.15)",
+                s.max_bite, s.max_gaze_bitable, s.max_bite_success, s.max_bash_success);
   md << mx;
   md << "\n\nRegions at the end (IAC): " << MeanStd(regions, 4) << "\n\n";
   char timing[512];
@@ -641,22 +667,31 @@ struct Setting {
 std::vector<Setting> Settings() {
   std::vector<Setting> v;
   auto add = [&](std::string g, std::string n, std::vector<std::string> s, bool toy = true,
-                 bool play = true) { v.push_back({std::move(g), std::move(n), std::move(s), toy, play}); };
+                 bool play = true) {
+    v.push_back({std::move(g), std::move(n), std::move(s), toy, play});
+  };
   add("baseline", "paper", {});
-  for (auto [th, ta] : std::vector<std::pair<int, int>>{{10, 5}, {50, 25}, {100, 50}, {200, 100}, {25, 100}}) {
+  for (auto [th, ta] :
+       std::vector<std::pair<int, int>>{{10, 5}, {50, 25}, {100, 50}, {200, 100}, {25, 100}}) {
     add("theta,tau", "theta=" + std::to_string(th) + " tau=" + std::to_string(ta),
         {"progress.smoothing=" + std::to_string(th), "progress.window=" + std::to_string(ta)});
   }
-  for (int T : {100, 500}) add("T", "T=" + std::to_string(T), {"regions.split_threshold=" + std::to_string(T)});
-  for (int m : {10, 50}) add("min child", "min_child=" + std::to_string(m), {"regions.min_child_size=" + std::to_string(m)});
+  for (int T : {100, 500})
+    add("T", "T=" + std::to_string(T), {"regions.split_threshold=" + std::to_string(T)});
+  for (int m : {10, 50})
+    add("min child", "min_child=" + std::to_string(m),
+        {"regions.min_child_size=" + std::to_string(m)});
   add("expert", "kNN k=5", {"expert.kind=KNN", "expert.k=5"});
   add("expert", "LWR k=10", {"expert.kind=LWR", "expert.k=10"});
   add("|LP|", "|LP|", {"policy.absolute_progress=true"});
   add("selection", "proportional", {"policy.selection=PROPORTIONAL"});
   add("selection", "softmax T=0.001", {"policy.selection=SOFTMAX", "policy.temperature=0.001"});
   add("selection", "softmax T=0.01", {"policy.selection=SOFTMAX", "policy.temperature=0.01"});
-  for (const char* e : {"0.05", "0.15", "0.6"}) add("epsilon", std::string("eps=") + e, {std::string("policy.epsilon=") + e});
-  for (int h : {100, 1000}) add("stale", "stale half-life=" + std::to_string(h), {"policy.stale_halflife=" + std::to_string(h)});
+  for (const char* e : {"0.05", "0.15", "0.6"})
+    add("epsilon", std::string("eps=") + e, {std::string("policy.epsilon=") + e});
+  for (int h : {100, 1000})
+    add("stale", "stale half-life=" + std::to_string(h),
+        {"policy.stale_halflife=" + std::to_string(h)});
   // Combinations (the last is the preset services/experiments/presets/toy-shift.json).
   const std::vector<std::string> th100{"progress.smoothing=100", "progress.window=50"};
   const std::vector<std::string> th200{"progress.smoothing=200", "progress.window=100"};
@@ -666,30 +701,40 @@ std::vector<Setting> Settings() {
   };
   add("combined", "theta=100 tau=50 eps=0.15", with(th100, {"policy.epsilon=0.15"}));
   add("combined", "theta=100 tau=50 min_child=50", with(th100, {"regions.min_child_size=50"}));
-  add("combined", "theta=200 tau=100 eps=0.15 min_child=50", with(th200, {"policy.epsilon=0.15", "regions.min_child_size=50"}));
-  add("combined", "theta=200 tau=100 eps=0.15 stale=1000", with(th200, {"policy.epsilon=0.15", "policy.stale_halflife=1000"}));
+  add("combined", "theta=200 tau=100 eps=0.15 min_child=50",
+      with(th200, {"policy.epsilon=0.15", "regions.min_child_size=50"}));
+  add("combined", "theta=200 tau=100 eps=0.15 stale=1000",
+      with(th200, {"policy.epsilon=0.15", "policy.stale_halflife=1000"}));
   add("combined", "theta=200 tau=100 eps=0.15 softmax T=0.001",
       with(th200, {"policy.epsilon=0.15", "policy.selection=SOFTMAX", "policy.temperature=0.001"}));
   add("combined", "theta=200 tau=100 eps=0.15", with(th200, {"policy.epsilon=0.15"}));
-  add("combined", "theta=200 tau=100 eps=0.05 (preset toy-shift)", with(th200, {"policy.epsilon=0.05"}));
+  add("combined", "theta=200 tau=100 eps=0.05 (preset toy-shift)",
+      with(th200, {"policy.epsilon=0.05"}));
   add("combined", "theta=200 tau=100 eps=0.05 min_child=50",
       with(th200, {"policy.epsilon=0.05", "regions.min_child_size=50"}));
   // World sweeps, declared up front: the paper's algorithm on other worlds.
   for (const char* u : {"0.5", "0.65", "0.8"}) {
-    add("world: toy room", std::string("unlearnable share=") + u, {std::string("toy_room.unlearnable_share=") + u}, true, false);
+    add("world: toy room", std::string("unlearnable share=") + u,
+        {std::string("toy_room.unlearnable_share=") + u}, true, false);
     add("world: toy room", std::string("toy-shift, unlearnable share=") + u,
-        with(with(th200, {"policy.epsilon=0.05"}), {std::string("toy_room.unlearnable_share=") + u}), true, false);
+        with(with(th200, {"policy.epsilon=0.05"}),
+             {std::string("toy_room.unlearnable_share=") + u}),
+        true, false);
   }
   for (const char* g : {"0.1", "0.2"}) {
-    add("world: playground", std::string("gaze radius=") + g, {std::string("playground.gaze_radius=") + g}, false, true);
+    add("world: playground", std::string("gaze radius=") + g,
+        {std::string("playground.gaze_radius=") + g}, false, true);
   }
   for (const char* t : {"0.08", "0.25"}) {
     add("world: playground", std::string("tolerances=") + t,
-        {std::string("playground.bite_tolerance=") + t, std::string("playground.bash_tolerance=") + t}, false, true);
+        {std::string("playground.bite_tolerance=") + t,
+         std::string("playground.bash_tolerance=") + t},
+        false, true);
   }
   add("world: playground", "toy-shift, gaze radius=0.2 tolerances=0.25",
-      with(th200, {"policy.epsilon=0.05", "playground.gaze_radius=0.2", "playground.bite_tolerance=0.25",
-                   "playground.bash_tolerance=0.25"}), false, true);
+      with(th200, {"policy.epsilon=0.05", "playground.gaze_radius=0.2",
+                   "playground.bite_tolerance=0.25", "playground.bash_tolerance=0.25"}),
+      false, true);
   return v;
 }
 
@@ -709,16 +754,21 @@ int Study(const StudyOptions& o) {
   results["playground_runs"] = o.playground_runs;
   results["playground_steps"] = o.playground_steps;
   std::ostringstream toy_md, play_md;
-  toy_md << "| group | setting | f3 → f2, f1 avoided | sustained | f1/f2/f3 after 500 | f1/f2/f3 per 2000 steps | f2 MSE t=2000: setting / RANDOM | t=5000 | t=" << o.toy_steps
-         << " | steps to MSE ≤ 0.005 (runs reaching it): setting / RANDOM |\n|---|---|---|---|---|---|---|---|---|---|\n";
-  play_md << "| group | setting | peaks | (2) | (3) | (4) | (5) | (6) | (7) | (8) | (9) | structure | regions | max bite / gaze bitable / bite success / bash success |\n"
+  toy_md << "| group | setting | f3 → f2, f1 avoided | sustained | f1/f2/f3 after 500 | f1/f2/f3 "
+            "per 2000 steps | f2 MSE t=2000: setting / RANDOM | t=5000 | t="
+         << o.toy_steps
+         << " | steps to MSE ≤ 0.005 (runs reaching it): setting / RANDOM "
+            "|\n|---|---|---|---|---|---|---|---|---|---|\n";
+  play_md << "| group | setting | peaks | (2) | (3) | (4) | (5) | (6) | (7) | (8) | (9) | "
+             "structure | regions | max bite / gaze bitable / bite success / bash success |\n"
              "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   const auto total0 = std::chrono::steady_clock::now();
   std::size_t index = 0;
   for (const Setting& st : settings) {
     ++index;
     if (!o.only.empty() && st.name.find(o.only) == std::string::npos) continue;
-    Log("study", "setting " + std::to_string(index) + "/" + std::to_string(settings.size()) + ": " + st.group + ": " + st.name);
+    Log("study", "setting " + std::to_string(index) + "/" + std::to_string(settings.size()) + ": " +
+                     st.group + ": " + st.name);
     Json js;
     js["group"] = st.group;
     js["overrides"] = st.sets;
@@ -727,8 +777,13 @@ int Study(const StudyOptions& o) {
       sets.push_back("world=toy_room");
       sets.push_back("steps=" + std::to_string(o.toy_steps));
       const Experiment cfg = Resolve(o, sets);
-      const std::string tkey = ToJson([&] { Experiment e; e.toy_room = cfg.toy_room; return e; }());
-      if (!tests.count(tkey)) tests[tkey] = analysis::MakeZoneTestSet(cfg.toy_room, rules.test_seed, rules.test_size, 1);
+      const std::string tkey = ToJson([&] {
+        Experiment e;
+        e.toy_room = cfg.toy_room;
+        return e;
+      }());
+      if (!tests.count(tkey))
+        tests[tkey] = analysis::MakeZoneTestSet(cfg.toy_room, rules.test_seed, rules.test_size, 1);
       const auto& test = tests[tkey];
       BatchOptions b;
       b.runs = o.toy_runs;
@@ -736,7 +791,8 @@ int Study(const StudyOptions& o) {
       b.threads = o.threads;
       b.label = "study toy " + st.name;
       b.test = &test;
-      const ToySummary s = SummariseToy(st.name, RunBatch(cfg, b), rules, cfg.toy_room.unlearnable_share, period);
+      const ToySummary s =
+          SummariseToy(st.name, RunBatch(cfg, b), rules, cfg.toy_room.unlearnable_share, period);
       // RANDOM with the same expert, regions and world.
       Experiment rc = cfg;
       rc.policy = PolicyParams{};
@@ -744,7 +800,8 @@ int Study(const StudyOptions& o) {
       const std::string rkey = ToJson(rc);
       if (!random_cache.count(rkey)) {
         b.label = "study toy RANDOM for " + st.name;
-        random_cache[rkey] = SummariseToy("RANDOM", RunBatch(rc, b), rules, cfg.toy_room.unlearnable_share, period);
+        random_cache[rkey] =
+            SummariseToy("RANDOM", RunBatch(rc, b), rules, cfg.toy_room.unlearnable_share, period);
       }
       const ToySummary& r = random_cache[rkey];
       js["toy_room"] = ToyJson(s, rules);
@@ -752,12 +809,13 @@ int Study(const StudyOptions& o) {
       char b3[64];
       std::snprintf(b3, sizeof b3, "%.2f/%.2f/%.2f", s.f1, s.f2, s.f3);
       const std::size_t l01 = 1;  // the 0.005 level
-      toy_md << "| " << st.group << " | " << st.name << " | " << Pct(s.shift) << " | " << Pct(s.sustained) << " | " << b3 << " | "
-             << ZoneSharesText(s, 2) << " | " << F(MseAt(s, 2000, period), 3) << " / " << F(MseAt(r, 2000, period), 3)
-             << " | " << F(MseAt(s, 5000, period), 3) << " / " << F(MseAt(r, 5000, period), 3) << " | "
-             << F(MseAt(s, o.toy_steps, period), 3) << " / " << F(MseAt(r, o.toy_steps, period), 3) << " | "
-             << F(Mean(s.level_t[l01]), 4) << " (" << s.level_t[l01].size() << ") / " << F(Mean(r.level_t[l01]), 4)
-             << " (" << r.level_t[l01].size() << ") |\n";
+      toy_md << "| " << st.group << " | " << st.name << " | " << Pct(s.shift) << " | "
+             << Pct(s.sustained) << " | " << b3 << " | " << ZoneSharesText(s, 2) << " | "
+             << F(MseAt(s, 2000, period), 3) << " / " << F(MseAt(r, 2000, period), 3) << " | "
+             << F(MseAt(s, 5000, period), 3) << " / " << F(MseAt(r, 5000, period), 3) << " | "
+             << F(MseAt(s, o.toy_steps, period), 3) << " / " << F(MseAt(r, o.toy_steps, period), 3)
+             << " | " << F(Mean(s.level_t[l01]), 4) << " (" << s.level_t[l01].size() << ") / "
+             << F(Mean(r.level_t[l01]), 4) << " (" << r.level_t[l01].size() << ") |\n";
     }
     if (st.playground) {
       std::vector<std::string> sets = st.sets;
@@ -785,19 +843,23 @@ int Study(const StudyOptions& o) {
     results["settings"][st.name] = js;
     // Partial results are kept as the study goes.
     WriteText(o.out / "study.json", results.dump(2) + "\n");
-    WriteText(o.out / "study.md", "<!-- written by iac-experiment study; do not edit -->\n## Toy room\n\n" +
-                                      toy_md.str() + "\n## Playground\n\n" + play_md.str());
+    WriteText(o.out / "study.md",
+              "<!-- written by iac-experiment study; do not edit -->\n## Toy room\n\n" +
+                  toy_md.str() + "\n## Playground\n\n" + play_md.str());
   }
-  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - total0).count();
+  const double total =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - total0).count();
   results["wall_seconds"] = total;
   WriteText(o.out / "study.json", results.dump(2) + "\n");
-  const std::string text = "<!-- written by iac-experiment study; do not edit -->\n"
-                           "Toy room: " + std::to_string(o.toy_runs) + " runs x " + std::to_string(o.toy_steps) +
-                           " steps per setting (RANDOM with the same expert, regions and world beside it); "
-                           "playground: " + std::to_string(o.playground_runs) + " runs x " +
-                           std::to_string(o.playground_steps) + " steps; seeds from " + std::to_string(o.seed) +
-                           ".\n\n## Toy room\n\n" + toy_md.str() + "\n## Playground\n\n" + play_md.str() +
-                           "\nWall time: " + F(total, 4) + " s\n";
+  const std::string text =
+      "<!-- written by iac-experiment study; do not edit -->\n"
+      "Toy room: " +
+      std::to_string(o.toy_runs) + " runs x " + std::to_string(o.toy_steps) +
+      " steps per setting (RANDOM with the same expert, regions and world beside it); "
+      "playground: " +
+      std::to_string(o.playground_runs) + " runs x " + std::to_string(o.playground_steps) +
+      " steps; seeds from " + std::to_string(o.seed) + ".\n\n## Toy room\n\n" + toy_md.str() +
+      "\n## Playground\n\n" + play_md.str() + "\nWall time: " + F(total, 4) + " s\n";
   WriteText(o.out / "study.md", text);
   std::fprintf(stdout, "%s", text.c_str());
   return 0;
@@ -820,7 +882,8 @@ int Analyse(const fs::path& dir) {
     const auto it = std::find(cols.begin(), cols.end(), n);
     return it == cols.end() ? -1 : static_cast<long>(it - cols.begin());
   };
-  const long zone = col("zone"), kind = col("kind"), gaze = col("gaze"), bite = col("bite"), bash = col("bash");
+  const long zone = col("zone"), kind = col("kind"), gaze = col("gaze"), bite = col("bite"),
+             bash = col("bash");
   RunRecord r;
   std::string line;
   std::size_t n = 0;
@@ -831,8 +894,9 @@ int Analyse(const fs::path& dir) {
     std::string c;
     while (std::getline(ls, c, ',')) f.push_back(c);
     if (f.size() != cols.size()) {
-      throw std::runtime_error((dir / "trace.csv").string() + ": row " + std::to_string(n) + " has " +
-                               std::to_string(f.size()) + " fields, the header " + std::to_string(cols.size()));
+      throw std::runtime_error((dir / "trace.csv").string() + ": row " + std::to_string(n) +
+                               " has " + std::to_string(f.size()) + " fields, the header " +
+                               std::to_string(cols.size()));
     }
     auto get = [&](long i) { return std::stoi(f[static_cast<std::size_t>(i)]); };
     if (zone >= 0) r.zone.push_back(get(zone));
@@ -854,9 +918,13 @@ int Analyse(const fs::path& dir) {
       }
     }
     const auto s = analysis::ClassifyShift(r.zone, u);
-    Json j{{"steps", r.zone.size()}, {"first_focus", s.first_focus}, {"first_f3_window", s.first_f3},
-           {"first_f2_after_f3_window", s.first_f2_after_f3}, {"f1_share", s.f1_share},
-           {"f1_avoided", s.f1_avoided}, {"shift", s.shift}};
+    Json j{{"steps", r.zone.size()},
+           {"first_focus", s.first_focus},
+           {"first_f3_window", s.first_f3},
+           {"first_f2_after_f3_window", s.first_f2_after_f3},
+           {"f1_share", s.f1_share},
+           {"f1_avoided", s.f1_avoided},
+           {"shift", s.shift}};
     WriteText(dir / "shift.json", j.dump(2) + "\n");
     std::printf("%s\n", j.dump(2).c_str());
   } else if (kind >= 0 && gaze >= 0 && bite >= 0 && bash >= 0) {
@@ -866,7 +934,8 @@ int Analyse(const fs::path& dir) {
     WriteText(dir / "table1.json", j.dump(2) + "\n");
     std::printf("%s\n", j.dump(2).c_str());
   } else {
-    throw std::runtime_error((dir / "trace.csv").string() + ": no zone or kind/gaze/bite/bash columns");
+    throw std::runtime_error((dir / "trace.csv").string() +
+                             ": no zone or kind/gaze/bite/bash columns");
   }
   return 0;
 }

@@ -21,17 +21,17 @@ struct RunRecord {
   std::uint64_t seed = 0;
   double seconds = 0.0;
   std::size_t regions = 0;
-  std::vector<int> zone;                   // toy room: label per step
+  std::vector<int> zone;                    // toy room: label per step
   std::vector<int> kind, gaze, bite, bash;  // playground: labels per step
-  std::vector<double> mse;                 // toy room: f2 test MSE every eval_period actions, from 0
+  std::vector<double> mse;  // toy room: f2 test MSE every eval_period actions, from 0
 };
 
 struct BatchOptions {
   std::uint32_t runs = 1;
   std::uint64_t first_seed = 1;
   unsigned threads = 2;
-  std::string label;                         // shown in the progress line
-  const analysis::TestSet* test = nullptr;   // toy room: evaluate on it
+  std::string label;                        // shown in the progress line
+  const analysis::TestSet* test = nullptr;  // toy room: evaluate on it
   std::uint64_t eval_period = 100;
   bool progress = true;
 };

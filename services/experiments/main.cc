@@ -9,31 +9,38 @@
 
 int main(int argc, char** argv) {
   using namespace iac::experiments;
-  CLI::App app{"iac-experiment: the toy room (§6), the playground (§7) and the study of what makes\n"
-               "IAC's developmental sequence emerge (docs/experiments.md, docs/study.md)."};
+  CLI::App app{
+      "iac-experiment: the toy room (§6), the playground (§7) and the study of what makes\n"
+      "IAC's developmental sequence emerge (docs/experiments.md, docs/study.md)."};
   app.require_subcommand(1);
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
 
   ToyRoomOptions toy;
   toy.threads = cores;
-  auto* t = app.add_subcommand("toy-room", "Experiment 1: IAC, MAX, RANDOM, GLOBAL_PROGRESS; stages, "
-                                           "generalisation on f2, plateaus");
+  auto* t = app.add_subcommand("toy-room",
+                               "Experiment 1: IAC, MAX, RANDOM, GLOBAL_PROGRESS; stages, "
+                               "generalisation on f2, plateaus");
   PlaygroundOptions play;
   play.threads = cores;
-  auto* p = app.add_subcommand("playground", "Experiment 2: Fig. 8 of a typical run, Table 1 over the runs");
+  auto* p = app.add_subcommand("playground",
+                               "Experiment 2: Fig. 8 of a typical run, Table 1 over the runs");
   StudyOptions study;
   study.threads = cores;
   auto* s = app.add_subcommand("study", "the sweeps of docs/study.md");
   std::string analyse_dir;
   auto* a = app.add_subcommand("analyse", "measures of one runner-layout folder (trace.csv)");
-  a->add_option("dir", analyse_dir, "folder with trace.csv")->required()->check(CLI::ExistingDirectory);
+  a->add_option("dir", analyse_dir, "folder with trace.csv")
+      ->required()
+      ->check(CLI::ExistingDirectory);
 
-  for (auto [cmd, common] : {std::pair<CLI::App*, CommonOptions*>{t, &toy}, {p, &play}, {s, &study}}) {
+  for (auto [cmd, common] :
+       {std::pair<CLI::App*, CommonOptions*>{t, &toy}, {p, &play}, {s, &study}}) {
     cmd->add_option("-o,--out", common->out, "output folder")->required();
     cmd->add_option("--seed", common->seed, "first seed (runs use seed, seed+1, ...)");
     cmd->add_option("-j,--threads", common->threads, "threads (default: the cores)");
-    cmd->add_option("-c,--config", common->config_file, "base config, e.g. a preset "
-                                                        "(services/experiments/presets/)")
+    cmd->add_option("-c,--config", common->config_file,
+                    "base config, e.g. a preset "
+                    "(services/experiments/presets/)")
         ->check(CLI::ExistingFile);
     cmd->add_option("--set", common->sets, "config override a.b=v (repeatable)");
     cmd->add_flag("--quick", common->quick, "a small form for CI-size checks");

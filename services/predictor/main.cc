@@ -7,8 +7,7 @@ int main(int argc, char** argv) {
       argc, argv, "predictor",
       "iac-predictor: learns every Transition with iac::Learner (regions, experts, paper\n"
       "§4.3-4.5) and publishes PredictionError, RegionSplit and RegionStats.",
-      nullptr,
-      [](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
+      nullptr, [](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
         return std::make_unique<iac::svc::Predictor>(o, e);
       });
 }

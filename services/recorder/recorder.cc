@@ -21,7 +21,8 @@ constexpr auto kQuiet = std::chrono::milliseconds(300);
 
 // ddsperf's data topic (cyclonedds-tools), for deploy/bench-recorder.
 const char* const kDdsperfIdl =
-    "struct KeyedSeq {\n  unsigned long seq;\n  unsigned long keyval;\n  sequence<octet> baggage;\n};\n"
+    "struct KeyedSeq {\n  unsigned long seq;\n  unsigned long keyval;\n  sequence<octet> "
+    "baggage;\n};\n"
     "#pragma keylist KeyedSeq keyval\n";
 
 std::int64_t NowNs() {
@@ -59,7 +60,8 @@ std::string RecordingFileName(const std::string& out, bool split, std::uint64_t 
       .string();
 }
 
-Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, const RecorderOptions& ro)
+Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
+                   const RecorderOptions& ro)
     : Service(std::string(dds::kRecorder), opts, config), ro_(ro) {
   jsonl_ = std::filesystem::path(ro_.out).extension() == ".jsonl";
   if (ro_.compression != "zstd" && ro_.compression != "none") {
@@ -80,11 +82,19 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, co
       case dds::TopicId::kSensorState:
       case dds::TopicId::kMotorCommand:
       case dds::TopicId::kTransition:
-      case dds::TopicId::kPredictionError: t->rule = SeqRule::kStep; break;
+      case dds::TopicId::kPredictionError:
+        t->rule = SeqRule::kStep;
+        break;
       case dds::TopicId::kRegionStats:
-      case dds::TopicId::kLearningProgress: t->rule = SeqRule::kStepGroups; break;
-      case dds::TopicId::kServiceStatus: t->rule = SeqRule::kHeartbeat; break;
-      default: t->rule = SeqRule::kNone; break;
+      case dds::TopicId::kLearningProgress:
+        t->rule = SeqRule::kStepGroups;
+        break;
+      case dds::TopicId::kServiceStatus:
+        t->rule = SeqRule::kHeartbeat;
+        break;
+      default:
+        t->rule = SeqRule::kNone;
+        break;
     }
     all.push_back(std::move(t));
   }
@@ -97,7 +107,8 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, co
     all.push_back(std::move(t));
   }
   for (auto& t : all) {
-    t->record = (ro_.include.empty() || Matches(ro_.include, t->raw.name)) && !Matches(ro_.exclude, t->raw.name);
+    t->record = (ro_.include.empty() || Matches(ro_.include, t->raw.name)) &&
+                !Matches(ro_.exclude, t->raw.name);
     // ServiceStatus is read even when not recorded: it says when the stack is done.
     if (!t->record && t->raw.id != dds::TopicId::kServiceStatus) continue;
     if (ro_.best_effort) t->qos.BestEffort();
@@ -123,10 +134,11 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config, co
   for (const auto& t : topics_) {
     if (t->record) names += (names.empty() ? "" : ", ") + t->raw.name;
   }
-  spdlog::info("recording {} topic(s) into {} ({}): {}",
-               std::count_if(topics_.begin(), topics_.end(), [](const auto& t) { return t->record; }),
-               RecordingFileName(ro_.out, ro_.split_mib > 0 || ro_.split_seconds > 0, 0),
-               jsonl_ ? "JSON lines" : "MCAP, " + ro_.compression, names);
+  spdlog::info(
+      "recording {} topic(s) into {} ({}): {}",
+      std::count_if(topics_.begin(), topics_.end(), [](const auto& t) { return t->record; }),
+      RecordingFileName(ro_.out, ro_.split_mib > 0 || ro_.split_seconds > 0, 0),
+      jsonl_ ? "JSON lines" : "MCAP, " + ro_.compression, names);
   writer_thread_ = std::thread([this] { WriterLoop(); });
 }
 
@@ -140,7 +152,9 @@ Recorder::~Recorder() {
   const RecorderCounts c = counts();
   std::string per;
   for (std::size_t i = 0; i < topics_.size(); ++i) {
-    if (topics_[i]->record) per += (per.empty() ? "" : ", ") + topics_[i]->raw.name + " " + std::to_string(topic_counts_[i]);
+    if (topics_[i]->record)
+      per +=
+          (per.empty() ? "" : ", ") + topics_[i]->raw.name + " " + std::to_string(topic_counts_[i]);
   }
   spdlog::info("recorded {} samples in {} file(s): {}", c.samples, c.files, per);
   spdlog::info("missed samples: {} (sequence gaps {}, queue full {}, lost in DDS {})", c.missed,
@@ -221,7 +235,8 @@ void Recorder::Poll() {
     bool dropped = false;
     {
       std::lock_guard<std::mutex> lock(mu_);
-      if (queued_bytes_ + size > static_cast<std::size_t>(ro_.queue_mib * 1048576.0) && !queue_.empty()) {
+      if (queued_bytes_ + size > static_cast<std::size_t>(ro_.queue_mib * 1048576.0) &&
+          !queue_.empty()) {
         dropped = true;
         // The writers' ids must still reach the writer thread.
         Batch ids;
@@ -234,7 +249,8 @@ void Recorder::Poll() {
     }
     if (dropped) {
       const std::uint64_t total = dropped_.fetch_add(n) + n;
-      spdlog::warn("the write queue is full ({} MiB): {} samples dropped ({} so far)", ro_.queue_mib, n, total);
+      spdlog::warn("the write queue is full ({} MiB): {} samples dropped ({} so far)",
+                   ro_.queue_mib, n, total);
     }
     cv_.notify_one();
   }
@@ -254,8 +270,9 @@ void Recorder::Poll() {
           std::lock_guard<std::mutex> lock(mu_);
           queued = queued_bytes_;
         }
-        spdlog::info("rate: {} samples in {:.3f} s = {:.0f} samples/s (queued {} KiB)", received_ - stats_received_,
-                     dt, static_cast<double>(received_ - stats_received_) / dt, queued / 1024);
+        spdlog::info("rate: {} samples in {:.3f} s = {:.0f} samples/s (queued {} KiB)",
+                     received_ - stats_received_, dt,
+                     static_cast<double>(received_ - stats_received_) / dt, queued / 1024);
       }
       stats_at_ = now;
       stats_received_ = received_;
@@ -282,7 +299,8 @@ void Recorder::OpenFile() {
     std::setvbuf(jsonl_file_, jsonl_buf_.data(), _IOFBF, jsonl_buf_.size());
   } else {
     mcap::WriterOptions wo;
-    wo.compression = ro_.compression == "zstd" ? mcap::Compression::kZstd : mcap::Compression::kNone;
+    wo.compression =
+        ro_.compression == "zstd" ? mcap::Compression::kZstd : mcap::Compression::kNone;
     wo.zstd_level = ro_.zstd_level;
     wo.chunk_size = ro_.chunk_kib * 1024;
     wo.flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
@@ -346,20 +364,22 @@ void Recorder::CloseFile() {
   mcap_.reset();
 }
 
-bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes, std::uint64_t& value,
-                               std::uint32_t& group) const {
+bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes,
+                               std::uint64_t& value, std::uint32_t& group) const {
   if (t.rule == SeqRule::kNone) return false;
   group = 1;
   try {
     dds::DecodedSample s(t.raw.desc, bytes);
     switch (t.rule) {
       case SeqRule::kStep:
-        value = t.raw.id == dds::TopicId::kTransition       ? s.as<iac_msgs_Transition>().step
-                : t.raw.id == dds::TopicId::kMotorCommand   ? s.as<iac_msgs_MotorCommand>().step
-                : t.raw.id == dds::TopicId::kSensorState    ? s.as<iac_msgs_SensorState>().step
-                                                            : s.as<iac_msgs_PredictionError>().step;
+        value = t.raw.id == dds::TopicId::kTransition     ? s.as<iac_msgs_Transition>().step
+                : t.raw.id == dds::TopicId::kMotorCommand ? s.as<iac_msgs_MotorCommand>().step
+                : t.raw.id == dds::TopicId::kSensorState  ? s.as<iac_msgs_SensorState>().step
+                                                          : s.as<iac_msgs_PredictionError>().step;
         break;
-      case SeqRule::kHeartbeat: value = s.as<iac_msgs_ServiceStatus>().heartbeat; break;
+      case SeqRule::kHeartbeat:
+        value = s.as<iac_msgs_ServiceStatus>().heartbeat;
+        break;
       case SeqRule::kStepGroups:
         if (t.raw.id == dds::TopicId::kLearningProgress) {
           value = s.as<iac_msgs_LearningProgress>().step;
@@ -370,8 +390,11 @@ bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> byt
         }
         group = std::max<std::uint32_t>(group, 1);
         break;
-      case SeqRule::kDdsperf: value = s.as<KeyedSeq>().seq; break;
-      case SeqRule::kNone: return false;
+      case SeqRule::kDdsperf:
+        value = s.as<KeyedSeq>().seq;
+        break;
+      case SeqRule::kNone:
+        return false;
     }
   } catch (const dds::CdrError&) {
     return false;  // recorded as it came; nothing to check
@@ -379,8 +402,8 @@ bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> byt
   return true;
 }
 
-void Recorder::CheckSequence(const Topic& t, std::uint32_t ti, std::uint32_t writer, std::uint64_t value,
-                             std::uint32_t group) {
+void Recorder::CheckSequence(const Topic& t, std::uint32_t ti, std::uint32_t writer,
+                             std::uint64_t value, std::uint32_t group) {
   SeqState& st = seq_[{ti, writer}];
   std::uint64_t missed = 0;
   if (t.rule == SeqRule::kStepGroups) {
@@ -410,7 +433,8 @@ void Recorder::CheckSequence(const Topic& t, std::uint32_t ti, std::uint32_t wri
     counts_.gaps_by_topic[t.raw.name] += missed;
     if (counts_.sequence_gaps <= 20 * missed) {
       spdlog::warn("{}: {} sample(s) missing from writer {} before {} {}", t.raw.name, missed,
-                   writers_[writer].second, t.rule == SeqRule::kHeartbeat ? "heartbeat" : "value", value);
+                   writers_[writer].second, t.rule == SeqRule::kHeartbeat ? "heartbeat" : "value",
+                   value);
     }
   }
 }
@@ -435,8 +459,9 @@ void Recorder::Process(const Batch& b) {
   std::vector<Seq> seqs;
   for (const Item& it : b.items) {
     Seq q{it.topic, it.writer, 0, 1};
-    if (ExtractSequence(*topics_[it.topic], std::span<const std::uint8_t>(b.bytes.data() + it.offset, it.size),
-                        q.value, q.group)) {
+    if (ExtractSequence(*topics_[it.topic],
+                        std::span<const std::uint8_t>(b.bytes.data() + it.offset, it.size), q.value,
+                        q.group)) {
       seqs.push_back(q);
     }
   }
@@ -460,9 +485,12 @@ void Recorder::Process(const Batch& b) {
       } catch (const dds::CdrError& e) {
         sample = {{"error", e.what()}};
       }
-      nlohmann::json line = {{"topic", t.raw.name},      {"seq", seq},
-                             {"recv_ns", it.recv_ns},    {"source_ns", it.source_ns},
-                             {"writer", writers_[it.writer].first}, {"sample", std::move(sample)}};
+      nlohmann::json line = {{"topic", t.raw.name},
+                             {"seq", seq},
+                             {"recv_ns", it.recv_ns},
+                             {"source_ns", it.source_ns},
+                             {"writer", writers_[it.writer].first},
+                             {"sample", std::move(sample)}};
       const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
       std::fwrite(text.data(), 1, text.size(), jsonl_file_);
       std::fputc('\n', jsonl_file_);
@@ -492,7 +520,8 @@ void Recorder::WriterLoop() {
       bool stop;
       {
         std::unique_lock<std::mutex> lock(mu_);
-        cv_.wait_for(lock, std::chrono::milliseconds(100), [&] { return !queue_.empty() || stopping_; });
+        cv_.wait_for(lock, std::chrono::milliseconds(100),
+                     [&] { return !queue_.empty() || stopping_; });
         work.swap(queue_);
         stop = stopping_;
       }
@@ -507,25 +536,30 @@ void Recorder::WriterLoop() {
       }
       const auto now = std::chrono::steady_clock::now();
       // An idle recorder still puts what it holds on disk.
-      if (now - last_flush_ >= (jsonl_flush_often ? std::chrono::milliseconds(100) : flush_period)) {
+      if (now - last_flush_ >=
+          (jsonl_flush_often ? std::chrono::milliseconds(100) : flush_period)) {
         if (jsonl_) {
-          if (std::fflush(jsonl_file_) != 0) throw std::runtime_error("cannot write '" + ro_.out + "'");
+          if (std::fflush(jsonl_file_) != 0)
+            throw std::runtime_error("cannot write '" + ro_.out + "'");
         } else if (mcap_->pending_chunk_bytes() > 0) {
           mcap_->Flush();
         }
         last_flush_ = now;
       }
       // A line the launcher follows (deploy/iac-stack: the run's progress).
-      if (last_transition_ > logged_transition_ && now - last_progress_log_ >= std::chrono::seconds(2)) {
+      if (last_transition_ > logged_transition_ &&
+          now - last_progress_log_ >= std::chrono::seconds(2)) {
         spdlog::info("progress: recorded transitions up to step {}", last_transition_);
         logged_transition_ = last_transition_;
         last_progress_log_ = now;
       }
-      const bool split_now = file_messages_ > 0 && (
-          (ro_.split_mib > 0 && !jsonl_ && mcap_ &&
-           static_cast<double>(mcap_->bytes_written() + mcap_->pending_chunk_bytes()) >= ro_.split_mib * 1048576.0) ||
-          (ro_.split_seconds > 0 &&
-           now - file_opened_ >= std::chrono::duration<double>(ro_.split_seconds)));
+      const bool split_now =
+          file_messages_ > 0 &&
+          ((ro_.split_mib > 0 && !jsonl_ && mcap_ &&
+            static_cast<double>(mcap_->bytes_written() + mcap_->pending_chunk_bytes()) >=
+                ro_.split_mib * 1048576.0) ||
+           (ro_.split_seconds > 0 &&
+            now - file_opened_ >= std::chrono::duration<double>(ro_.split_seconds)));
       if (split_now && !stop) {
         CloseFile();
         ++file_index_;

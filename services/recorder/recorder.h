@@ -39,25 +39,25 @@ struct RecorderOptions {
   std::string out = "recording.mcap";  // .jsonl: JSON lines
   std::vector<std::string> include;    // glob patterns of topic names (none: all)
   std::vector<std::string> exclude;
-  std::string compression = "zstd";    // zstd | none
+  std::string compression = "zstd";  // zstd | none
   int zstd_level = 1;
   std::uint64_t chunk_kib = 1024;
-  double split_mib = 0;       // start a new file once this many MiB are written (0: never)
-  double split_seconds = 0;   // ... or once a file is this old (0: never)
-  double queue_mib = 512;     // bytes waiting for the writer thread, at most
-  bool best_effort = false;   // subscribe best effort (never holds back a reliable writer's acks)
-  bool ddsperf = false;       // also record ddsperf's data topic (DDSPerfRDataKS, the bench)
-  double flush_seconds = 1;   // the most a SIGKILL loses while messages keep coming
-  double stats_seconds = 0;   // log the receive rate this often (0: never)
+  double split_mib = 0;      // start a new file once this many MiB are written (0: never)
+  double split_seconds = 0;  // ... or once a file is this old (0: never)
+  double queue_mib = 512;    // bytes waiting for the writer thread, at most
+  bool best_effort = false;  // subscribe best effort (never holds back a reliable writer's acks)
+  bool ddsperf = false;      // also record ddsperf's data topic (DDSPerfRDataKS, the bench)
+  double flush_seconds = 1;  // the most a SIGKILL loses while messages keep coming
+  double stats_seconds = 0;  // log the receive rate this often (0: never)
 };
 
 // What the recorder counted (also written as the `iac.recorder` Metadata).
 struct RecorderCounts {
-  std::uint64_t samples = 0;          // written
-  std::uint64_t missed = 0;           // all of the below
-  std::uint64_t sequence_gaps = 0;    // samples missing in writers' sequences
-  std::uint64_t queue_dropped = 0;    // the queue was full
-  std::uint64_t dds_lost = 0;         // Cyclone's sample lost + rejected
+  std::uint64_t samples = 0;        // written
+  std::uint64_t missed = 0;         // all of the below
+  std::uint64_t sequence_gaps = 0;  // samples missing in writers' sequences
+  std::uint64_t queue_dropped = 0;  // the queue was full
+  std::uint64_t dds_lost = 0;       // Cyclone's sample lost + rejected
   std::map<std::string, std::uint64_t> gaps_by_topic;
   std::uint64_t files = 0;
 };
@@ -97,8 +97,8 @@ class Recorder final : public dds::Service {
   void Process(const Batch& b);
   bool ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes, std::uint64_t& value,
                        std::uint32_t& group) const;
-  void CheckSequence(const Topic& t, std::uint32_t topic_index, std::uint32_t writer, std::uint64_t value,
-                     std::uint32_t group);
+  void CheckSequence(const Topic& t, std::uint32_t topic_index, std::uint32_t writer,
+                     std::uint64_t value, std::uint32_t group);
   void OpenFile();
   void CloseFile();
 

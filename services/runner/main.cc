@@ -58,7 +58,8 @@ int main(int argc, char** argv) {
       steps_total += static_cast<double>(s.steps);
       secs += s.seconds;
     }
-    std::fprintf(stderr, "[iac-run] %zu run(s), %.0f steps, %.0f steps/s per thread; output in %s\n",
+    std::fprintf(stderr,
+                 "[iac-run] %zu run(s), %.0f steps, %.0f steps/s per thread; output in %s\n",
                  stats.size(), steps_total, secs > 0 ? steps_total / secs : 0.0, out.c_str());
   } catch (const std::exception& e) {
     std::fprintf(stderr, "iac-run: error: %s\n", e.what());

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
       },
       [&](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
         return std::make_unique<iac::svc::Selector>(
-            o, e, mode == "free" ? iac::svc::Selector::Mode::kFree : iac::svc::Selector::Mode::kLockstep);
+            o, e,
+            mode == "free" ? iac::svc::Selector::Mode::kFree : iac::svc::Selector::Mode::kLockstep);
       });
 }

@@ -63,7 +63,8 @@ void Selector::TakeSpec() {
 
 void Selector::TakeStatus() {
   status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
-    if (started_ || dds::View(m.run_id) != run_id_ || dds::View(m.role) != dds::kWorldBridge) return;
+    if (started_ || dds::View(m.run_id) != run_id_ || dds::View(m.role) != dds::kWorldBridge)
+      return;
     const std::string_view state = dds::View(m.state);
     // The world's step is the command it waits for once the run is on.
     if (state == "running" || state == "done") world_step_ = m.step;
@@ -120,7 +121,8 @@ void Selector::OnSensors(SensorIn in) {
 
 void Selector::CheckInFlight(std::uint64_t step, RegionId region) const {
   if (mode_ == Mode::kFree) {
-    if (step >= t_) throw dds::SampleError("a step not yet decided (next: " + std::to_string(t_) + ")");
+    if (step >= t_)
+      throw dds::SampleError("a step not yet decided (next: " + std::to_string(t_) + ")");
     return;
   }
   if (!in_flight_ || step != t_) {
@@ -186,8 +188,8 @@ void Selector::TakeProgress() {
                                " does not fit split=" + (m.split ? "true" : "false"));
       }
       const ProgressIn in{m.region, m.step,
-                          Progress{m.progress, m.mean_error, m.step_error, m.errors,
-                                   m.step_region, m.split, m.step_samples}};
+                          Progress{m.progress, m.mean_error, m.step_error, m.errors, m.step_region,
+                                   m.split, m.step_samples}};
       if (!started_) {
         // The state a resume rebuilds the table from: the newest of each
         // region (TRANSIENT_LOCAL keeps the latest of each for late joiners).
@@ -251,7 +253,8 @@ void Selector::TakeStats() {
       if (m.step_samples != 1 && m.step_samples != 3) {
         throw dds::SampleError("step_samples must be 1 or 3");
       }
-      StatsIn in{m.region, m.step, Stats{std::vector<float>(mean.begin(), mean.end()), m.step_samples}};
+      StatsIn in{m.region, m.step,
+                 Stats{std::vector<float>(mean.begin(), mean.end()), m.step_samples}};
       if (!started_) {
         const auto it = early_stats_.find(in.region);
         if (it != early_stats_.end() && it->second.step >= in.step) {
@@ -420,8 +423,8 @@ bool Selector::RebuildFromHistory(std::uint64_t k, std::string& missing) {
       return false;
     }
     if (st == early_stats_.end() || st->second.step != last) {
-      missing = "the statistics of region " + std::to_string(id) + " at step " +
-                std::to_string(last);
+      missing =
+          "the statistics of region " + std::to_string(id) + " at step " + std::to_string(last);
       return false;
     }
   }
@@ -521,8 +524,8 @@ void Selector::Decide() {
   m.expected_reward = decision_.expected_reward;
   // Completed steps whose progress this decision did not see (lockstep: 0).
   m.progress_age = mode_ == Mode::kLockstep ? 0
-                   : newest_progress_         ? t_ - 1 - *newest_progress_
-                                              : t_;
+                   : newest_progress_       ? t_ - 1 - *newest_progress_
+                                            : t_;
   // A restarted selector resumes its generator here (the world echoes it in
   // SensorState(t+1)).
   m.policy_draws = policy_->rng().draws();
@@ -576,7 +579,8 @@ bool Selector::ApplyStep() {
     Refuse(TopicId::kRegionSplit, t_, "the step's progress reports no split");
   }
   for (const auto& [id, p] : progress_) {
-    Refuse(TopicId::kLearningProgress, t_, "region " + std::to_string(id) + " is not part of the step");
+    Refuse(TopicId::kLearningProgress, t_,
+           "region " + std::to_string(id) + " is not part of the step");
   }
   for (const auto& [id, s] : stats_) {
     Refuse(TopicId::kRegionStats, t_, "region " + std::to_string(id) + " is not part of the step");
@@ -616,10 +620,10 @@ void Selector::AdvanceFree() {
     // Done once the progress of the last step is in.
     if (newest_progress_ && *newest_progress_ + 1 >= steps_) {
       // deploy/bench-stack reads this line.
-      spdlog::info("free-running: {} decisions, progress age mean {:.1f}, max {} steps",
-                   decisions_,
-                   decisions_ ? static_cast<double>(age_sum_) / static_cast<double>(decisions_) : 0.0,
-                   age_max_);
+      spdlog::info(
+          "free-running: {} decisions, progress age mean {:.1f}, max {} steps", decisions_,
+          decisions_ ? static_cast<double>(age_sum_) / static_cast<double>(decisions_) : 0.0,
+          age_max_);
       SetState("done");
     }
     return;

@@ -38,8 +38,7 @@ namespace iac::svc {
 class Selector final : public dds::Service {
  public:
   enum class Mode { kLockstep, kFree };
-  Selector(const dds::ServiceOptions& opts, const Experiment& config,
-           Mode mode = Mode::kLockstep);
+  Selector(const dds::ServiceOptions& opts, const Experiment& config, Mode mode = Mode::kLockstep);
 
   const Partition& partition() const { return partition_; }
   const ProgressTable& table() const { return table_; }
@@ -145,20 +144,20 @@ class Selector final : public dds::Service {
   Partition partition_;
   ProgressTable table_;
   std::uint64_t steps_ = 0;
-  std::uint64_t t_ = 0;      // the step to decide, or whose results are awaited
-  bool in_flight_ = false;   // the command of t_ is sent
+  std::uint64_t t_ = 0;     // the step to decide, or whose results are awaited
+  bool in_flight_ = false;  // the command of t_ is sent
   Decision decision_;
-  std::vector<float> sm_;    // SM(t_) of the command in flight
-  std::map<std::uint64_t, std::vector<float>> sensors_;        // S(step)
-  std::map<RegionId, Progress> progress_;                      // of step t_, by region
-  std::map<RegionId, Stats> stats_;                            // of step t_, by region
-  std::optional<SplitEvent> split_;                            // of step t_
+  std::vector<float> sm_;                                // SM(t_) of the command in flight
+  std::map<std::uint64_t, std::vector<float>> sensors_;  // S(step)
+  std::map<RegionId, Progress> progress_;                // of step t_, by region
+  std::map<RegionId, Stats> stats_;                      // of step t_, by region
+  std::optional<SplitEvent> split_;                      // of step t_
   // Free-running: results by step, applied as they come.
-  std::map<std::uint64_t, SplitEvent> free_splits_;             // by step, not yet applied
-  std::map<RegionId, std::uint64_t> value_step_;                // step of each region's value
-  std::map<std::uint64_t, std::vector<float>> free_sm_;         // SM of steps awaiting their error
-  std::optional<std::uint64_t> newest_progress_;                // newest step whose progress is in
-  std::uint64_t age_sum_ = 0, age_max_ = 0, decisions_ = 0;    // progress_age of the decisions
+  std::map<std::uint64_t, SplitEvent> free_splits_;          // by step, not yet applied
+  std::map<RegionId, std::uint64_t> value_step_;             // step of each region's value
+  std::map<std::uint64_t, std::vector<float>> free_sm_;      // SM of steps awaiting their error
+  std::optional<std::uint64_t> newest_progress_;             // newest step whose progress is in
+  std::uint64_t age_sum_ = 0, age_max_ = 0, decisions_ = 0;  // progress_age of the decisions
   // Before the run has started here (no S(t) accepted yet): what came in,
   // kept for a resume.
   bool started_ = false;

@@ -1,6 +1,5 @@
 // iac-tool: recordings and the live stack (docs/tools.md).
 #include <CLI/CLI.hpp>
-
 #include <iostream>
 
 #include "common/dds/service.h"
@@ -19,14 +18,17 @@ int main(int argc, char** argv) {
   LiveOptions live;
   auto add_live = [&](CLI::App* c) {
     c->add_option("--domain", live.domain, "DDS domain id")->capture_default_str();
-    c->add_option("--dds-config", live.dds_config, "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
+    c->add_option("--dds-config", live.dds_config,
+                  "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
   };
   auto add_filter = [&](CLI::App* c) {
-    c->add_option("--topic,--include", filter.include, "only topics matching these globs (repeatable)");
+    c->add_option("--topic,--include", filter.include,
+                  "only topics matching these globs (repeatable)");
     c->add_option("--exclude", filter.exclude, "not the topics matching these globs (repeatable)");
   };
 
-  auto* info = app.add_subcommand("info", "topics, types, counts, time span, missed samples of a recording");
+  auto* info =
+      app.add_subcommand("info", "topics, types, counts, time span, missed samples of a recording");
   info->add_option("FILE", file, "MCAP file")->required();
   info->add_flag("--json", json, "as JSON");
 
@@ -46,7 +48,8 @@ int main(int argc, char** argv) {
   add_live(topc);
   topc->add_flag("--once", top.once, "print one view (after --window seconds) and exit");
   topc->add_flag("--json", top.json, "views as JSON lines");
-  topc->add_option("--window", top.window, "seconds of samples a view covers")->capture_default_str();
+  topc->add_option("--window", top.window, "seconds of samples a view covers")
+      ->capture_default_str();
   topc->add_option("--period", top.period, "seconds between views")->capture_default_str();
   topc->add_option("--top", top.top, "regions shown")->capture_default_str();
 
@@ -58,12 +61,17 @@ int main(int argc, char** argv) {
   replay->add_option("--rate", rp.rate, "a multiple of the recorded pace")->capture_default_str();
   replay->add_flag("--as-fast-as-possible", rp.fast, "no pacing");
   replay->add_option("--run-id", rp.run_id, "run id of the readers --wait-for names");
-  replay->add_option("--wait-for", rp.wait_for, "roles whose readers must match first (e.g. predictor)")
+  replay
+      ->add_option("--wait-for", rp.wait_for,
+                   "roles whose readers must match first (e.g. predictor)")
       ->delimiter(',');
-  replay->add_option("--wait-timeout", rp.wait_timeout, "seconds to wait for them")->capture_default_str();
-  replay->add_option("--linger", rp.linger, "seconds to stay after the last sample")->capture_default_str();
+  replay->add_option("--wait-timeout", rp.wait_timeout, "seconds to wait for them")
+      ->capture_default_str();
+  replay->add_option("--linger", rp.linger, "seconds to stay after the last sample")
+      ->capture_default_str();
 
-  auto* exp = app.add_subcommand("export", "chosen topics as CSV or JSON lines, or a runner folder");
+  auto* exp =
+      app.add_subcommand("export", "chosen topics as CSV or JSON lines, or a runner folder");
   exp->add_option("FILE", file, "MCAP file")->required();
   add_filter(exp);
   exp->add_option("--format", format, "csv or jsonl")->capture_default_str();

@@ -120,15 +120,20 @@ int Info(const std::string& file, bool as_json, std::ostream& out) {
       j["start_ns"] = fi.statistics.message_start_time;
       j["end_ns"] = fi.statistics.message_end_time;
       j["duration_s"] = fi.statistics.message_count
-                            ? static_cast<double>(fi.statistics.message_end_time - fi.statistics.message_start_time) / 1e9
+                            ? static_cast<double>(fi.statistics.message_end_time -
+                                                  fi.statistics.message_start_time) /
+                                  1e9
                             : 0.0;
       j["topics"] = json::array();
       for (const mcap::TopicInfo& t : fi.topics) {
-        j["topics"].push_back({{"topic", t.topic}, {"type", t.schema_name}, {"count", t.message_count},
+        j["topics"].push_back({{"topic", t.topic},
+                               {"type", t.schema_name},
+                               {"count", t.message_count},
                                {"metadata", t.metadata}});
       }
       if (rec) {
-        j["missed_samples"] = std::stoull(rec->count("missed_samples") ? rec->at("missed_samples") : "0");
+        j["missed_samples"] =
+            std::stoull(rec->count("missed_samples") ? rec->at("missed_samples") : "0");
         j["recorder"] = *rec;
       } else {
         j["missed_samples"] = nullptr;
@@ -143,7 +148,8 @@ int Info(const std::string& file, bool as_json, std::ostream& out) {
           << ", queue full " << (rec->count("queue_dropped") ? rec->at("queue_dropped") : "?")
           << ", lost in DDS " << (rec->count("dds_lost") ? rec->at("dds_lost") : "?") << ")\n";
     } else {
-      out << "missed samples: unknown (no iac.recorder metadata: the recorder did not close this file)\n";
+      out << "missed samples: unknown (no iac.recorder metadata: the recorder did not close this "
+             "file)\n";
     }
     return 0;
   });
@@ -168,7 +174,8 @@ int Cat(const std::string& file, const Filter& f, std::uint64_t limit, std::ostr
 
 namespace {
 
-void Flatten(const json& j, const std::string& prefix, std::vector<std::pair<std::string, json>>& out) {
+void Flatten(const json& j, const std::string& prefix,
+             std::vector<std::pair<std::string, json>>& out) {
   if (j.is_object()) {
     for (const auto& [k, v] : j.items()) Flatten(v, prefix.empty() ? k : prefix + "." + k, out);
   } else if (j.is_array()) {
@@ -200,8 +207,8 @@ std::string FileStem(const std::string& topic) {
 
 }  // namespace
 
-int Export(const std::string& file, const Filter& f, const std::string& format, const std::string& dir,
-           std::ostream& out) {
+int Export(const std::string& file, const Filter& f, const std::string& format,
+           const std::string& dir, std::ostream& out) {
   if (format != "csv" && format != "jsonl") {
     Err("error: --format must be csv or jsonl, got '" + format + "'");
     return 2;
@@ -330,9 +337,11 @@ int ExportRunnerLayout(const std::string& file, const std::string& dir, std::ost
             }
             break;
           }
-          case dds::TopicId::kRegionSplit: splits.push_back(dds::ToSplitEvent(s.as<iac_msgs_RegionSplit>()));
+          case dds::TopicId::kRegionSplit:
+            splits.push_back(dds::ToSplitEvent(s.as<iac_msgs_RegionSplit>()));
             break;
-          default: break;
+          default:
+            break;
         }
       } catch (const std::exception&) {
         ++undecodable;
@@ -351,7 +360,8 @@ int ExportRunnerLayout(const std::string& file, const std::string& dir, std::ost
       if (e.world == world_name) world = MakeWorld(e);
     } catch (const std::exception&) {
     }
-    const std::vector<std::string> labels = world ? world->LabelNames() : std::vector<std::string>{};
+    const std::vector<std::string> labels =
+        world ? world->LabelNames() : std::vector<std::string>{};
     if (!world) Err("warning: world '" + world_name + "' is not simulated here: no label columns");
     std::stable_sort(splits.begin(), splits.end(),
                      [](const SplitEvent& a, const SplitEvent& b) { return a.step < b.step; });
@@ -375,18 +385,27 @@ int ExportRunnerLayout(const std::string& file, const std::string& dir, std::ost
             std::fill(lab.begin(), lab.end(), -1);
           }
         }
-        w.OnStep(StepRow{.step = step, .m = m, .s = s, .s_next = x.s_next, .region = x.region,
-                         .error = x.error, .progress = x.progress, .greedy = x.greedy.value_or(true),
+        w.OnStep(StepRow{.step = step,
+                         .m = m,
+                         .s = s,
+                         .s_next = x.s_next,
+                         .region = x.region,
+                         .error = x.error,
+                         .progress = x.progress,
+                         .greedy = x.greedy.value_or(true),
                          .labels = lab});
         ++written;
-        while (next_split < splits.size() && splits[next_split].step <= step) w.OnSplit(splits[next_split++]);
+        while (next_split < splits.size() && splits[next_split].step <= step)
+          w.OnSplit(splits[next_split++]);
       }
       while (next_split < splits.size()) w.OnSplit(splits[next_split++]);
     }
     out << dir << "/trace.csv  " << written << " steps";
-    if (incomplete) out << " (" << incomplete << " steps left out: their transition or error is missing)";
+    if (incomplete)
+      out << " (" << incomplete << " steps left out: their transition or error is missing)";
     out << "\n" << dir << "/splits.csv  " << splits.size() << " splits\n";
-    if (undecodable) Err("warning: " + std::to_string(undecodable) + " samples could not be decoded");
+    if (undecodable)
+      Err("warning: " + std::to_string(undecodable) + " samples could not be decoded");
     return scan_code;
   });
 }
@@ -414,8 +433,9 @@ int Echo(const LiveOptions& o, const std::string& topic, std::uint64_t count, do
   while (count == 0 || n < count) {
     const auto now = std::chrono::steady_clock::now();
     if (timeout > 0 && now >= deadline) break;
-    ws.Wait(timeout > 0 ? std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now).count()
-                        : DDS_MSECS(500));
+    ws.Wait(timeout > 0
+                ? std::chrono::duration_cast<std::chrono::nanoseconds>(deadline - now).count()
+                : DDS_MSECS(500));
     reader.TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
       if (count && n >= count) return;
       json sample;
@@ -425,7 +445,10 @@ int Echo(const LiveOptions& o, const std::string& topic, std::uint64_t count, do
       } catch (const dds::CdrError& e) {
         sample = {{"error", e.what()}};
       }
-      out << Dump({{"topic", topic}, {"seq", n++}, {"recv_ns", NowNs()}, {"source_ns", info.source_timestamp},
+      out << Dump({{"topic", topic},
+                   {"seq", n++},
+                   {"recv_ns", NowNs()},
+                   {"source_ns", info.source_timestamp},
                    {"sample", sample}})
           << "\n";
     });
@@ -462,7 +485,8 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
       return 1;
     }
     // Wait until the readers of the named roles have matched every writer.
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_timeout);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_timeout);
     for (auto& [id, x] : outs) {
       std::vector<std::string> tags;
       for (std::string_view role : dds::Info(*x.t->id).readers) {
@@ -473,11 +497,13 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
       for (;;) {
         const auto have = x.writer->MatchedReaderUserData();
         bool all = true;
-        for (const std::string& tag : tags) all = all && std::find(have.begin(), have.end(), tag) != have.end();
+        for (const std::string& tag : tags)
+          all = all && std::find(have.begin(), have.end(), tag) != have.end();
         if (all) break;
         if (std::chrono::steady_clock::now() > deadline) {
-          Err("error: the readers of " + x.t->name + " (roles of --wait-for) did not match within " +
-              std::to_string(o.wait_timeout) + " s");
+          Err("error: the readers of " + x.t->name +
+              " (roles of --wait-for) did not match within " + std::to_string(o.wait_timeout) +
+              " s");
           return 1;
         }
         std::this_thread::sleep_for(std::chrono::milliseconds(20));
@@ -491,9 +517,12 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
       if (it == outs.end()) return true;
       if (!o.fast) {
         if (!t0) t0 = v.message.log_time;
-        const double dt = static_cast<double>(v.message.log_time - std::min(*t0, v.message.log_time)) / 1e9 / o.rate;
-        std::this_thread::sleep_until(w0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                               std::chrono::duration<double>(dt)));
+        const double dt =
+            static_cast<double>(v.message.log_time - std::min(*t0, v.message.log_time)) / 1e9 /
+            o.rate;
+        std::this_thread::sleep_until(
+            w0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                     std::chrono::duration<double>(dt)));
       }
       try {
         dds::DecodedSample s(it->second.t->desc, v.message.data);
@@ -501,7 +530,8 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
         ++n;
         // Every service needs the world spec before anything else: it is in
         // their readers (acknowledged) before the next sample goes out.
-        if (*it->second.t->id == dds::TopicId::kWorldSpec && !it->second.writer->WaitForAcks(DDS_SECS(10))) {
+        if (*it->second.t->id == dds::TopicId::kWorldSpec &&
+            !it->second.writer->WaitForAcks(DDS_SECS(10))) {
           Err("warning: the world spec was not acknowledged by every reader within 10 s");
         }
       } catch (const dds::CdrError&) {
@@ -509,7 +539,8 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
       }
       return true;
     });
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     out << "replayed " << n << " samples in " << secs << " s";
     if (bad) out << " (" << bad << " undecodable, skipped)";
     out << "\n";

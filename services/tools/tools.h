@@ -32,12 +32,12 @@ int Echo(const LiveOptions& o, const std::string& topic, std::uint64_t count, do
 struct ReplayOptions {
   LiveOptions live;
   Filter filter;
-  double rate = 1.0;         // multiple of the recorded pace
-  bool fast = false;         // as fast as possible
-  std::string run_id;        // tag readers wait for (ReaderTag) with this run id ...
+  double rate = 1.0;                  // multiple of the recorded pace
+  bool fast = false;                  // as fast as possible
+  std::string run_id;                 // tag readers wait for (ReaderTag) with this run id ...
   std::vector<std::string> wait_for;  // ... for these roles, before publishing
   double wait_timeout = 30;
-  double linger = 1;         // seconds to keep the writers (and their history) after the end
+  double linger = 1;  // seconds to keep the writers (and their history) after the end
 };
 int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out);
 
@@ -45,9 +45,9 @@ struct TopOptions {
   LiveOptions live;
   bool once = false;
   bool json = false;
-  double window = 2.0;   // seconds of samples per view
-  double period = 1.0;   // seconds between refreshes
-  std::size_t top = 5;   // regions shown
+  double window = 2.0;  // seconds of samples per view
+  double period = 1.0;  // seconds between refreshes
+  std::size_t top = 5;  // regions shown
 };
 int Top(const TopOptions& o, std::ostream& out);
 

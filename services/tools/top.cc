@@ -30,7 +30,8 @@ std::string ValueName(const std::string& world, int v) {
   static const std::map<std::string, std::vector<std::string>> names = {
       {"toy_room", {"f1", "f2", "f3"}}, {"playground", {"look", "bite", "bash"}}};
   auto it = names.find(world);
-  if (it != names.end() && v >= 0 && static_cast<std::size_t>(v) < it->second.size()) return it->second[static_cast<std::size_t>(v)];
+  if (it != names.end() && v >= 0 && static_cast<std::size_t>(v) < it->second.size())
+    return it->second[static_cast<std::size_t>(v)];
   return std::to_string(v);
 }
 
@@ -42,7 +43,8 @@ struct View {
   std::uint64_t last_step = 0;
   bool any_step = false;
   std::set<std::uint32_t> split_parents;
-  std::map<std::uint32_t, iac_msgs_LearningProgress> progress;  // latest per region (strings not kept)
+  std::map<std::uint32_t, iac_msgs_LearningProgress>
+      progress;  // latest per region (strings not kept)
   struct Service {
     std::string role, state, message;
     std::uint64_t step = 0, received = 0, published = 0, refused = 0;
@@ -52,7 +54,8 @@ struct View {
 };
 
 json Render(View& v, const TopOptions& o, Clock::time_point now, double covered) {
-  while (!v.recent.empty() && now - v.recent.front().first > std::chrono::duration<double>(o.window)) {
+  while (!v.recent.empty() &&
+         now - v.recent.front().first > std::chrono::duration<double>(o.window)) {
     v.recent.pop_front();
   }
   json j;
@@ -69,8 +72,11 @@ json Render(View& v, const TopOptions& o, Clock::time_point now, double covered)
   j["top_regions"] = json::array();
   for (std::size_t i = 0; i < leaves.size() && i < o.top; ++i) {
     const auto& lp = v.progress[leaves[i].second];
-    j["top_regions"].push_back({{"region", lp.region}, {"progress", lp.progress},
-                                {"mean_error", lp.mean_error}, {"errors", lp.errors}, {"step", lp.step}});
+    j["top_regions"].push_back({{"region", lp.region},
+                                {"progress", lp.progress},
+                                {"mean_error", lp.mean_error},
+                                {"errors", lp.errors},
+                                {"step", lp.step}});
   }
   j["label"] = v.label;
   json shares = json::object();
@@ -92,9 +98,15 @@ json Render(View& v, const TopOptions& o, Clock::time_point now, double covered)
   j["services"] = json::array();
   for (const auto& [name, s] : v.services) {
     const double age = std::chrono::duration<double>(now - s.seen).count();
-    j["services"].push_back({{"service", name}, {"role", s.role}, {"state", s.state}, {"step", s.step},
-                             {"received", s.received}, {"published", s.published}, {"refused", s.refused},
-                             {"heartbeat_age_s", age}, {"healthy", s.state != "failed" && age < 3.0},
+    j["services"].push_back({{"service", name},
+                             {"role", s.role},
+                             {"state", s.state},
+                             {"step", s.step},
+                             {"received", s.received},
+                             {"published", s.published},
+                             {"refused", s.refused},
+                             {"heartbeat_age_s", age},
+                             {"healthy", s.state != "failed" && age < 3.0},
                              {"message", s.message}});
   }
   return j;
@@ -104,13 +116,16 @@ std::string Text(const json& j) {
   std::ostringstream o;
   o << std::fixed << std::setprecision(1);
   o << "iac-tool top   world " << j["world"].get<std::string>() << "   step "
-    << (j["last_step"].is_null() ? std::string("-") : std::to_string(j["last_step"].get<std::uint64_t>()))
-    << "   " << j["steps_per_second"].get<double>() << " steps/s   " << j["regions"].get<std::size_t>()
-    << " regions\n\n";
-  o << "time share per " << (j["label"].get<std::string>().empty() ? "label" : j["label"].get<std::string>())
-    << ":";
-  for (const auto& [k, v] : j["shares"].items()) o << "  " << k << " " << 100.0 * v.get<double>() << "%";
-  o << "\n\nregions with the highest learning progress\n  region   progress     mean error  errors\n";
+    << (j["last_step"].is_null() ? std::string("-")
+                                 : std::to_string(j["last_step"].get<std::uint64_t>()))
+    << "   " << j["steps_per_second"].get<double>() << " steps/s   "
+    << j["regions"].get<std::size_t>() << " regions\n\n";
+  o << "time share per "
+    << (j["label"].get<std::string>().empty() ? "label" : j["label"].get<std::string>()) << ":";
+  for (const auto& [k, v] : j["shares"].items())
+    o << "  " << k << " " << 100.0 * v.get<double>() << "%";
+  o << "\n\nregions with the highest learning progress\n  region   progress     mean error  "
+       "errors\n";
   for (const auto& r : j["top_regions"]) {
     char line[128];
     std::snprintf(line, sizeof line, "  %6u  %10.6f  %12.6f  %6llu\n", r["region"].get<unsigned>(),
@@ -118,12 +133,14 @@ std::string Text(const json& j) {
                   static_cast<unsigned long long>(r["errors"].get<std::uint64_t>()));
     o << line;
   }
-  o << "\nservices\n  name            role          state     step      recv      sent  refused  health\n";
+  o << "\nservices\n  name            role          state     step      recv      sent  refused  "
+       "health\n";
   for (const auto& s : j["services"]) {
     char line[256];
     std::snprintf(line, sizeof line, "  %-15s %-13s %-8s %6llu %9llu %9llu %8llu  %s\n",
                   s["service"].get<std::string>().c_str(), s["role"].get<std::string>().c_str(),
-                  s["state"].get<std::string>().c_str(), static_cast<unsigned long long>(s["step"].get<std::uint64_t>()),
+                  s["state"].get<std::string>().c_str(),
+                  static_cast<unsigned long long>(s["step"].get<std::uint64_t>()),
                   static_cast<unsigned long long>(s["received"].get<std::uint64_t>()),
                   static_cast<unsigned long long>(s["published"].get<std::uint64_t>()),
                   static_cast<unsigned long long>(s["refused"].get<std::uint64_t>()),
@@ -154,14 +171,15 @@ int Top(const TopOptions& o, std::ostream& out) {
   auto lp_r = dds::MakeReader(p, lp_t, "");
   auto status_r = dds::MakeReader(p, status_t, "");
   dds::WaitSet ws(p);
-  for (dds_entity_t c : {spec_r.condition(), trans_r.condition(), split_r.condition(), lp_r.condition(),
-                         status_r.condition()}) {
+  for (dds_entity_t c : {spec_r.condition(), trans_r.condition(), split_r.condition(),
+                         lp_r.condition(), status_r.condition()}) {
     ws.Attach(c, 1);
   }
   View v;
   const auto start = Clock::now();
-  auto next_view = start + std::chrono::duration_cast<Clock::duration>(
-                               std::chrono::duration<double>(o.once ? o.window : std::min(o.period, o.window)));
+  auto next_view =
+      start + std::chrono::duration_cast<Clock::duration>(
+                  std::chrono::duration<double>(o.once ? o.window : std::min(o.period, o.window)));
   for (;;) {
     const auto now = Clock::now();
     if (now >= next_view) {
@@ -174,7 +192,8 @@ int Top(const TopOptions& o, std::ostream& out) {
       }
       out.flush();
       if (o.once) return 0;
-      next_view = now + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.period));
+      next_view = now + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(o.period));
     }
     ws.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(next_view - now).count());
     const auto t = Clock::now();
@@ -208,7 +227,9 @@ int Top(const TopOptions& o, std::ostream& out) {
       v.last_step = std::max(v.last_step, m.step);
       v.any_step = true;
     });
-    split_r.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) { v.split_parents.insert(m.region); });
+    split_r.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
+      v.split_parents.insert(m.region);
+    });
     lp_r.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
       iac_msgs_LearningProgress copy = m;
       copy.run_id = nullptr;

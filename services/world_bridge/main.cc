@@ -9,8 +9,7 @@ int main(int argc, char** argv) {
       "iac-world-bridge: hosts the configured world (toy room or playground), publishes its\n"
       "WorldSpec and SensorState, and executes one MotorCommand per step, publishing the\n"
       "Transition it made (lockstep; DESIGN.md §4, docs/architecture.md).",
-      nullptr,
-      [](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
+      nullptr, [](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
         return std::make_unique<iac::svc::WorldBridge>(o, e);
       });
 }

@@ -1,10 +1,9 @@
 #include "services/world_bridge/world_bridge.h"
 
-#include <chrono>
-
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <chrono>
 #include <stdexcept>
 
 #include "common/dds/convert.h"
@@ -61,9 +60,10 @@ void WorldBridge::TakeStatus() {
     if (!fresh && pid->second != m.pid) {
       // E.g. a selector that was killed and started again: it resumes from
       // the latest SensorState, the world just waits for its command.
-      spdlog::info("{} '{}' is a new process (pid {}, was {}), state {}; the world waits for "
-                   "the command of step {}",
-                   role, dds::View(m.service), m.pid, pid->second, dds::View(m.state), t_);
+      spdlog::info(
+          "{} '{}' is a new process (pid {}, was {}), state {}; the world waits for "
+          "the command of step {}",
+          role, dds::View(m.service), m.pid, pid->second, dds::View(m.state), t_);
       pid->second = m.pid;
     }
   });

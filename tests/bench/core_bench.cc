@@ -57,7 +57,8 @@ Filled& TreeOf(std::size_t n, int total) {
     fresh = std::make_unique<Filled>();
     const WorldSpec spec = SyntheticSpec(total);
     const std::size_t before = HeapInUse();
-    fresh->learner = std::make_unique<Learner>(spec, ExpertParams{}, RegionParams{}, ProgressParams{});
+    fresh->learner =
+        std::make_unique<Learner>(spec, ExpertParams{}, RegionParams{}, ProgressParams{});
     std::vector<float> sm(spec.sm_dim()), y(spec.sensor_dim());
     for (std::size_t i = 0; i < n; ++i) {
       Exemplar(spec, fresh->rng, sm, y);
@@ -97,9 +98,11 @@ void BM_PredictInsert(benchmark::State& state) {
   const double raw = static_cast<double>(n) * total * sizeof(float);
   state.counters["exemplars"] = static_cast<double>(f.learner->exemplar_count());
   state.counters["regions"] = static_cast<double>(f.learner->partition().leaf_count());
-  state.counters["heap_bytes_per_exemplar"] = static_cast<double>(f.heap_bytes) / static_cast<double>(n);
+  state.counters["heap_bytes_per_exemplar"] =
+      static_cast<double>(f.heap_bytes) / static_cast<double>(n);
   state.counters["heap_over_raw"] = static_cast<double>(f.heap_bytes) / raw;
-  state.counters["counted_over_raw"] = static_cast<double>(f.learner->MemoryBytes()) /
+  state.counters["counted_over_raw"] =
+      static_cast<double>(f.learner->MemoryBytes()) /
       (static_cast<double>(f.learner->exemplar_count()) * total * sizeof(float));
 }
 // Each size gets at most n/10 timed steps per repetition, so the tree holds
@@ -150,8 +153,13 @@ void BM_ChooseAction(benchmark::State& state) {
   }
   state.counters["regions"] = static_cast<double>(learner->partition().leaf_count());
 }
-BENCHMARK(BM_ChooseAction)->Arg(100)->Arg(1000)->ArgName("K")->Unit(benchmark::kMicrosecond)
-    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ChooseAction)
+    ->Arg(100)
+    ->Arg(1000)
+    ->ArgName("K")
+    ->Unit(benchmark::kMicrosecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 void BM_ToyRoomRun(benchmark::State& state) {
   // A whole IAC run on the toy room with the paper's parameters (K = 100),
@@ -165,8 +173,13 @@ void BM_ToyRoomRun(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(config.steps));
 }
-BENCHMARK(BM_ToyRoomRun)->Arg(5000)->Arg(50000)->ArgName("steps")->Unit(benchmark::kMillisecond)
-    ->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_ToyRoomRun)
+    ->Arg(5000)
+    ->Arg(50000)
+    ->ArgName("steps")
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
 
 }  // namespace
 }  // namespace iac

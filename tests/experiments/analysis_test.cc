@@ -208,13 +208,19 @@ std::vector<int> Fig8Script(Playground& w, Rng& rng, std::vector<int>& kind, std
       if (ph.what != 'r' && !rng.Bernoulli(0.3)) {
         m = {u(0, 1), u(0, 1), -1, -1, -1};
         switch (ph.what) {
-          case 'B': m[4] = u(0, 1); break;
-          case 'C': m[2] = u(0, 1); m[3] = u(0, 1); break;
+          case 'B':
+            m[4] = u(0, 1);
+            break;
+          case 'C':
+            m[2] = u(0, 1);
+            m[3] = u(0, 1);
+            break;
           case 'D':
             m[0] = u(p.bitable_pan - 0.1, p.bitable_pan + 0.1);
             m[1] = u(p.bitable_tilt - 0.1, p.bitable_tilt + 0.1);
             break;
-          case 'E': case 'F':
+          case 'E':
+          case 'F':
             m[0] = u(p.bitable_pan - 0.05, p.bitable_pan + 0.05);
             m[1] = u(p.bitable_tilt - 0.05, p.bitable_tilt + 0.05);
             m[4] = u(p.bite_depth - 0.1, p.bite_depth + 0.1);
@@ -225,7 +231,8 @@ std::vector<int> Fig8Script(Playground& w, Rng& rng, std::vector<int>& kind, std
             m[2] = u(0.6, 1.0);
             m[3] = u(p.bash_angle - 0.1, p.bash_angle + 0.1);
             break;
-          default: break;  // 'A': just looking anywhere
+          default:
+            break;  // 'A': just looking anywhere
         }
       }
       w.Act(m);

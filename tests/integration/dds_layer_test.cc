@@ -59,7 +59,8 @@ TEST(DdsLayerTest, CheckThrowsDdsErrorNamingTheCall) {
   } catch (const dds::DdsError& e) {
     EXPECT_EQ(e.call(), "dds_write");
     EXPECT_EQ(e.code(), DDS_RETCODE_BAD_PARAMETER);
-    EXPECT_EQ(std::string(e.what()), std::string("dds_write: ") + dds_strretcode(DDS_RETCODE_BAD_PARAMETER));
+    EXPECT_EQ(std::string(e.what()),
+              std::string("dds_write: ") + dds_strretcode(DDS_RETCODE_BAD_PARAMETER));
   }
 }
 
@@ -82,8 +83,14 @@ TEST(DdsLayerTest, MalformedSamplesThrowSampleError) {
   EXPECT_THROW(dds::ToWorldSpec(dds::WorldSpecSample(bad, "r", 1).get()), dds::SampleError);
 
   const WorldSpec spec = ToyRoom().spec();
-  SplitEvent good{.step = 3, .parent = 0, .left = 1, .right = 2, .dim = 2, .cut = 0.5,
-                  .left_count = 100, .right_count = 151};
+  SplitEvent good{.step = 3,
+                  .parent = 0,
+                  .left = 1,
+                  .right = 2,
+                  .dim = 2,
+                  .cut = 0.5,
+                  .left_count = 100,
+                  .right_count = 151};
   EXPECT_EQ(dds::ToSplitEvent(dds::ToSample(good, "r")), good);
   EXPECT_NO_THROW(dds::CheckSplitFits(good, spec));
   SplitEvent s = good;
@@ -169,8 +176,14 @@ TEST_F(DdsLoopbackTest, LatchedSplitsReachALateJoinerInFullStateOnlyTheLatest) {
   auto lp_w = dds::MakeWriter(a, lp_t);
   const std::string run = "r";
   for (RegionId r = 0; r < 40; ++r) {
-    const SplitEvent s{.step = r, .parent = r, .left = 2 * r + 1, .right = 2 * r + 2, .dim = 0,
-                       .cut = 0.5, .left_count = 1, .right_count = 1};
+    const SplitEvent s{.step = r,
+                       .parent = r,
+                       .left = 2 * r + 1,
+                       .right = 2 * r + 2,
+                       .dim = 0,
+                       .cut = 0.5,
+                       .left_count = 1,
+                       .right_count = 1};
     splits_w.Write(dds::ToSample(s, run));
   }
   for (int k = 0; k < 3; ++k) {
@@ -191,15 +204,18 @@ TEST_F(DdsLoopbackTest, LatchedSplitsReachALateJoinerInFullStateOnlyTheLatest) {
   auto lp_r = dds::MakeReader(late, lp_lt, "");
   std::set<RegionId> parents;
   std::map<RegionId, std::vector<std::uint64_t>> lp;
-  ASSERT_TRUE(WaitUntil(10s, [&] {
-    splits_r.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
-      parents.insert(m.region);
-    });
-    lp_r.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
-      lp[m.region].push_back(m.step);
-    });
-    return parents.size() == 40 && lp.size() == 2;
-  })) << parents.size() << " splits, " << lp.size() << " regions' progress";
+  ASSERT_TRUE(
+      WaitUntil(10s,
+                [&] {
+                  splits_r.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
+                    parents.insert(m.region);
+                  });
+                  lp_r.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
+                    lp[m.region].push_back(m.step);
+                  });
+                  return parents.size() == 40 && lp.size() == 2;
+                }))
+      << parents.size() << " splits, " << lp.size() << " regions' progress";
   std::this_thread::sleep_for(100ms);
   lp_r.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
     lp[m.region].push_back(m.step);

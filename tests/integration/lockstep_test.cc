@@ -79,12 +79,16 @@ TEST_F(StackTest, LateMonitorRebuildsPartitionFromTransientLocalSplits) {
   auto spec_topic = dds::MakeTopic<iac_msgs_WorldSpec>(monitor);
   auto specs = dds::MakeReader(monitor, spec_topic, "");
   std::vector<SplitEvent> got;
-  ASSERT_TRUE(WaitUntil(10s, [&] {
-    splits.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
-      if (dds::View(m.run_id) == config_.run_id) got.push_back(dds::ToSplitEvent(m));
-    });
-    return got.size() >= ref.splits.size();
-  })) << "got " << got.size() << " of " << ref.splits.size() << " splits";
+  ASSERT_TRUE(WaitUntil(10s,
+                        [&] {
+                          splits.TakeAll(
+                              [&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
+                                if (dds::View(m.run_id) == config_.run_id)
+                                  got.push_back(dds::ToSplitEvent(m));
+                              });
+                          return got.size() >= ref.splits.size();
+                        }))
+      << "got " << got.size() << " of " << ref.splits.size() << " splits";
   std::this_thread::sleep_for(200ms);  // nothing more may come
   splits.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
     if (dds::View(m.run_id) == config_.run_id) got.push_back(dds::ToSplitEvent(m));
@@ -101,9 +105,8 @@ TEST_F(StackTest, LateMonitorRebuildsPartitionFromTransientLocalSplits) {
   // SM as the learner does.
   std::optional<WorldSpec> spec;
   ASSERT_TRUE(WaitUntil(5s, [&] {
-    specs.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) {
-      spec = dds::ToWorldSpec(m);
-    });
+    specs.TakeAll(
+        [&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) { spec = dds::ToWorldSpec(m); });
     return spec.has_value();
   }));
   Rng rng(5);
@@ -164,7 +167,8 @@ TEST_F(StackTest, FreeRunningRunLearnsEveryTransitionAndReportsProgressAge) {
   stack_ = std::make_unique<Stack>(dir_, config_, domain_);
   stack_->StartAll(0.3, {{"selector", {"--mode", "free"}}});
   ExpectCleanExit(40s, kAll);
-  const std::uint64_t max_age = ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
+  const std::uint64_t max_age =
+      ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
   // Without waiting, the selector decides before the last step's progress.
   EXPECT_GE(max_age, 1u);
 }
@@ -182,7 +186,8 @@ TEST_F(StackTest, FreeRunningRunWithBatchesLearnsEveryTransition) {
                          {"predictor", batch},
                          {"assessor", batch}});
   ExpectCleanExit(40s, kAll);
-  const std::uint64_t max_age = ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
+  const std::uint64_t max_age =
+      ExpectWholeFreeRun(Recording::Load(stack_->recording()), config_.steps);
   // Two hops of 5 ms batches: the selector runs ahead of the progress by
   // more than a few steps.
   EXPECT_GE(max_age, 2u);
@@ -196,7 +201,8 @@ dds::Writer<T> InjectorFor(const dds::Participant& p, const dds::Topic<T>& topic
   const bool matched = WaitUntil(10s, [&] {
     const auto tags = w.MatchedReaderUserData();
     for (const std::string& r : roles) {
-      if (std::find(tags.begin(), tags.end(), dds::ReaderTag(r, run_id)) == tags.end()) return false;
+      if (std::find(tags.begin(), tags.end(), dds::ReaderTag(r, run_id)) == tags.end())
+        return false;
     }
     return true;
   });

@@ -96,10 +96,12 @@ TEST_F(ResumeTest, SelectorKilledWithSigkillAndStartedAgainResumesTheRun) {
       last_command = std::max<std::uint64_t>(last_command, m.step);
     });
   };
-  ASSERT_TRUE(WaitUntil(40s, [&] {
-    take();
-    return any && last_command >= kill_at;
-  })) << "the run did not reach step " << kill_at << " (at " << last_command << ")";
+  ASSERT_TRUE(WaitUntil(40s,
+                        [&] {
+                          take();
+                          return any && last_command >= kill_at;
+                        }))
+      << "the run did not reach step " << kill_at << " (at " << last_command << ")";
   std::this_thread::sleep_for(kill_delay);
   const pid_t old_pid = stack_->at("selector").pid();
   stack_->at("selector").Signal(SIGKILL);
@@ -123,8 +125,8 @@ TEST_F(ResumeTest, SelectorKilledWithSigkillAndStartedAgainResumesTheRun) {
   // The new selector resumed where the world waited: at the step after the
   // last command the world got, or at that step if its command never
   // reached the world.
-  const auto resumed = Grep(stack_->at("selector").log(),
-                            std::regex(R"(resuming the run at step (\d+):)"));
+  const auto resumed =
+      Grep(stack_->at("selector").log(), std::regex(R"(resuming the run at step (\d+):)"));
   ASSERT_EQ(resumed.size(), 1u) << "the restarted selector did not resume";
   const std::uint64_t resumed_at = std::stoull(resumed[0]);
   // (The last command of the old selector may have reached the world and not
@@ -133,9 +135,10 @@ TEST_F(ResumeTest, SelectorKilledWithSigkillAndStartedAgainResumesTheRun) {
   EXPECT_LE(resumed_at, killed_after + 2);
   EXPECT_GE(resumed_at, kill_at);
   // The world saw the selector come back, waiting for that very step.
-  const auto waited = Grep(stack_->at("world_bridge").log(),
-                           std::regex(R"(selector 'selector' is a new process.*the world waits for )"
-                                      R"(the command of step (\d+))"));
+  const auto waited =
+      Grep(stack_->at("world_bridge").log(),
+           std::regex(R"(selector 'selector' is a new process.*the world waits for )"
+                      R"(the command of step (\d+))"));
   ASSERT_EQ(waited.size(), 1u);
   EXPECT_EQ(std::stoull(waited[0]), resumed_at);
 
@@ -195,11 +198,12 @@ TEST_F(ResumeTest, SelectorKilledWithSigkillAndStartedAgainResumesTheRun) {
     ASSERT_EQ(sensors[t].at("policy_draws"), command_of.at(t - 1).at("policy_draws")) << t;
   }
   EXPECT_LE(lost + duplicates, 1u);
-  std::printf("killed %lld us after command %llu was seen (the last seen: %llu), resumed at "
-              "step %llu; commands lost %zu, repeated %zu\n",
-              static_cast<long long>(kill_delay.count()), static_cast<unsigned long long>(kill_at),
-              static_cast<unsigned long long>(killed_after),
-              static_cast<unsigned long long>(resumed_at), lost, duplicates);
+  std::printf(
+      "killed %lld us after command %llu was seen (the last seen: %llu), resumed at "
+      "step %llu; commands lost %zu, repeated %zu\n",
+      static_cast<long long>(kill_delay.count()), static_cast<unsigned long long>(kill_at),
+      static_cast<unsigned long long>(killed_after), static_cast<unsigned long long>(resumed_at),
+      lost, duplicates);
 
   // Nothing refused: no history the resumed selector could not place, no
   // command executed twice. The old selector's statuses are its own

@@ -60,16 +60,18 @@ std::string TestName() {
 }  // namespace
 
 std::string ServiceExe(const std::string& role) {
-  static const std::map<std::string, std::string> exes = {
-      {"world_bridge", IAC_WORLD_BRIDGE_EXE}, {"predictor", IAC_PREDICTOR_EXE},
-      {"assessor", IAC_ASSESSOR_EXE},         {"selector", IAC_SELECTOR_EXE},
-      {"recorder", IAC_RECORDER_EXE}};
+  static const std::map<std::string, std::string> exes = {{"world_bridge", IAC_WORLD_BRIDGE_EXE},
+                                                          {"predictor", IAC_PREDICTOR_EXE},
+                                                          {"assessor", IAC_ASSESSOR_EXE},
+                                                          {"selector", IAC_SELECTOR_EXE},
+                                                          {"recorder", IAC_RECORDER_EXE}};
   return exes.at(role);
 }
 
 std::uint32_t TestDomain() {
-  const std::size_t h = std::hash<std::string>{}(TestName()) ^
-                        (static_cast<std::size_t>(static_cast<unsigned>(getpid())) * 0x9E3779B97F4A7C15ull);
+  const std::size_t h =
+      std::hash<std::string>{}(TestName()) ^
+      (static_cast<std::size_t>(static_cast<unsigned>(getpid())) * 0x9E3779B97F4A7C15ull);
   return 100 + static_cast<std::uint32_t>(h % 130);
 }
 
@@ -167,11 +169,12 @@ Stack::~Stack() {
 }
 
 void Stack::Start(const std::string& role, const std::vector<std::string>& extra) {
-  std::vector<std::string> args = {"--config", (dir_ / "config.json").string(),
-                                   "--domain", std::to_string(domain_),
-                                   "--dds-config", LoopbackXml(),
-                                   "--stack", "world_bridge,predictor,assessor,selector,recorder",
-                                   "--log-level", "info"};
+  std::vector<std::string> args = {
+      "--config",     (dir_ / "config.json").string(),
+      "--domain",     std::to_string(domain_),
+      "--dds-config", LoopbackXml(),
+      "--stack",      "world_bridge,predictor,assessor,selector,recorder",
+      "--log-level",  "info"};
   if (role == "recorder") {
     args.push_back("--out");
     args.push_back(recording().string());
@@ -304,7 +307,8 @@ void ExpectSameRun(const Recording& rec, const CapturedRun& ref) {
   // the step; a split adds the children's).
   std::map<std::uint64_t, nlohmann::json> progress;
   for (const auto& p : rec.Samples("iac/learning_progress")) {
-    if (p.at("region") == p.at("step_region")) progress.emplace(p.at("step").get<std::uint64_t>(), p);
+    if (p.at("region") == p.at("step_region"))
+      progress.emplace(p.at("step").get<std::uint64_t>(), p);
   }
   ASSERT_EQ(progress.size(), n) << "learning progress";
   std::size_t first_bad = n;
@@ -316,21 +320,18 @@ void ExpectSameRun(const Recording& rec, const CapturedRun& ref) {
     const auto& p = progress.at(t);
     std::vector<float> sm = s.m;
     sm.insert(sm.end(), s.s.begin(), s.s.end());
-    const bool same = c.at("step") == t && Floats(c.at("values")) == s.m &&
-                      c.at("greedy") == s.greedy && c.at("region") == s.region &&
-                      tr.at("step") == t && Floats(tr.at("sm")) == sm &&
-                      Floats(tr.at("s_next")) == s.s_next && e.at("step") == t &&
-                      e.at("region") == s.region && e.at("error").get<double>() == s.error &&
-                      e.at("progress").get<double>() == s.progress &&
-                      p.at("progress").get<double>() == s.progress &&
-                      p.at("step_error").get<double>() == s.error;
+    const bool same =
+        c.at("step") == t && Floats(c.at("values")) == s.m && c.at("greedy") == s.greedy &&
+        c.at("region") == s.region && tr.at("step") == t && Floats(tr.at("sm")) == sm &&
+        Floats(tr.at("s_next")) == s.s_next && e.at("step") == t && e.at("region") == s.region &&
+        e.at("error").get<double>() == s.error && e.at("progress").get<double>() == s.progress &&
+        p.at("progress").get<double>() == s.progress && p.at("step_error").get<double>() == s.error;
     if (!same) {
       first_bad = t;
-      ADD_FAILURE() << "step " << t << " differs from the in-process run:\n  command "
-                    << c.dump() << "\n  transition " << tr.dump() << "\n  error " << e.dump()
-                    << "\n  progress " << p.dump() << "\n  in process: region " << s.region
-                    << " error " << s.error << " progress " << s.progress << " greedy "
-                    << s.greedy;
+      ADD_FAILURE() << "step " << t << " differs from the in-process run:\n  command " << c.dump()
+                    << "\n  transition " << tr.dump() << "\n  error " << e.dump() << "\n  progress "
+                    << p.dump() << "\n  in process: region " << s.region << " error " << s.error
+                    << " progress " << s.progress << " greedy " << s.greedy;
     }
   }
   ASSERT_EQ(splits.size(), ref.splits.size()) << "region splits";

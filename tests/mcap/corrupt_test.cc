@@ -46,8 +46,9 @@ bool Exercise(const Sample& s, const std::vector<std::uint8_t>& bytes, std::size
   std::size_t intact = 0;
   while (intact < s.messages.size() && s.messages[intact].complete_at <= first_damaged) ++intact;
   EXPECT_GE(got.size(), intact) << st.ToString();
-  EXPECT_TRUE(std::equal(s.messages.begin(), s.messages.begin() + static_cast<std::ptrdiff_t>(std::min(intact, got.size())),
-                         got.begin()));
+  EXPECT_TRUE(std::equal(
+      s.messages.begin(),
+      s.messages.begin() + static_cast<std::ptrdiff_t>(std::min(intact, got.size())), got.begin()));
   // A finished file has a CRC over its whole data section: damage that no
   // record-level CRC caught still ends the scan with an error.
   EXPECT_TRUE(IsSubsequence(got, s.messages) || st.end == ScanStatus::End::kCorrupt)
@@ -81,7 +82,8 @@ class CorruptionTest : public ::testing::TestWithParam<Config> {};
 // a crash: a message that is not one of the originals only ever comes with
 // a corrupt status (chunk CRCs, or the data section CRC at Data End).
 TEST_P(CorruptionTest, EverySingleByteFlip) {
-  const Sample s = WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 300), 16, 21);
+  const Sample s =
+      WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 300), 16, 21);
   std::mt19937_64 rng(21);
   int failed_to_open = 0;
   for (std::size_t at = 0; at < s.bytes.size(); ++at) {
@@ -97,7 +99,8 @@ TEST_P(CorruptionTest, EverySingleByteFlip) {
 // Tests that many random multi-byte damages (flips, zeroed runs,
 // overwritten lengths) of a bigger file meet the same rules.
 TEST_P(CorruptionTest, RandomDamage) {
-  const Sample s = WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 2048), 300, 22);
+  const Sample s =
+      WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 2048), 300, 22);
   std::mt19937_64 rng(22);
   for (int trial = 0; trial < 200; ++trial) {
     std::vector<std::uint8_t> f = s.bytes;
@@ -111,9 +114,11 @@ TEST_P(CorruptionTest, RandomDamage) {
         f[at] ^= static_cast<std::uint8_t>(1 + rng() % 255);
       } else if (kind == 1) {
         std::fill(f.begin() + static_cast<std::ptrdiff_t>(at),
-                  f.begin() + static_cast<std::ptrdiff_t>(std::min(f.size(), at + 1 + rng() % 64)), 0);
+                  f.begin() + static_cast<std::ptrdiff_t>(std::min(f.size(), at + 1 + rng() % 64)),
+                  0);
       } else {
-        for (std::size_t i = at; i < std::min(f.size(), at + 8); ++i) f[i] = 0xFF;  // an absurd length
+        for (std::size_t i = at; i < std::min(f.size(), at + 8); ++i)
+          f[i] = 0xFF;  // an absurd length
       }
     }
     SCOPED_TRACE("trial " + std::to_string(trial));
@@ -165,7 +170,8 @@ TEST(CorruptionTest, ErrorsSayWhatIsWrong) {
     StoreU64(b.data() + ci.chunk_start_offset + 1, std::uint64_t{1} << 62);
     const std::string why = StopReason(b);
     EXPECT_NE(why.find("absurd"), std::string::npos) << why;
-    EXPECT_NE(why.find("offset " + std::to_string(ci.chunk_start_offset)), std::string::npos) << why;
+    EXPECT_NE(why.find("offset " + std::to_string(ci.chunk_start_offset)), std::string::npos)
+        << why;
   }
   {
     // The stored CRC field: 9 (prefix) + 8 + 8 + 8 bytes into the chunk.
@@ -184,7 +190,8 @@ TEST(CorruptionTest, ErrorsSayWhatIsWrong) {
     const std::size_t mid = ci.chunk_start_offset + ci.chunk_length - ci.compressed_size / 2;
     for (std::size_t i = mid; i < mid + 16; ++i) b[i] = static_cast<std::uint8_t>(i * 37);
     const std::string why = StopReason(b);
-    EXPECT_TRUE(why.find("zstd") != std::string::npos || why.find("CRC") != std::string::npos) << why;
+    EXPECT_TRUE(why.find("zstd") != std::string::npos || why.find("CRC") != std::string::npos)
+        << why;
   }
   {
     // "zstd" -> "lz4\0"-sized rename: same length, unknown algorithm.
@@ -202,7 +209,8 @@ TEST(CorruptionTest, ErrorsSayWhatIsWrong) {
     b[b.size() - kFileTailSize - 3] ^= 0x40;  // inside the summary offsets
     McapReader r = McapReader::FromBytes(b);
     EXPECT_FALSE(r.has_summary());
-    EXPECT_NE(r.summary_problem().find("summary CRC mismatch"), std::string::npos) << r.summary_problem();
+    EXPECT_NE(r.summary_problem().find("summary CRC mismatch"), std::string::npos)
+        << r.summary_problem();
     EXPECT_EQ(ReadAll(r), s.messages);  // the data section is intact
     EXPECT_EQ(r.statistics(), s.statistics);
   }

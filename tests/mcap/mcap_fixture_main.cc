@@ -25,7 +25,8 @@ std::string Hex(const std::vector<std::uint8_t>& b) {
   return s;
 }
 
-nlohmann::json Manifest(const Sample& s, const std::string& file, bool chunked, const std::string& compression) {
+nlohmann::json Manifest(const Sample& s, const std::string& file, bool chunked,
+                        const std::string& compression) {
   using nlohmann::json;
   json j;
   j["file"] = file;
@@ -36,7 +37,8 @@ nlohmann::json Manifest(const Sample& s, const std::string& file, bool chunked, 
   j["compression"] = compression;
   j["schemas"] = json::array();
   for (const auto& x : s.schemas) {
-    j["schemas"].push_back({{"id", x.id}, {"name", x.name}, {"encoding", x.encoding}, {"data_hex", Hex(x.data)}});
+    j["schemas"].push_back(
+        {{"id", x.id}, {"name", x.name}, {"encoding", x.encoding}, {"data_hex", Hex(x.data)}});
   }
   j["channels"] = json::array();
   for (const auto& x : s.channels) {
@@ -64,10 +66,12 @@ nlohmann::json Manifest(const Sample& s, const std::string& file, bool chunked, 
                                 {"data_hex", Hex(a.data)}});
   }
   j["metadata"] = json::array();
-  for (const auto& m : s.metadata) j["metadata"].push_back({{"name", m.name}, {"metadata", m.metadata}});
+  for (const auto& m : s.metadata)
+    j["metadata"].push_back({{"name", m.name}, {"metadata", m.metadata}});
   const auto& st = s.statistics;
   json counts = json::object();
-  for (const auto& [id, n] : st.channel_message_counts) counts[std::to_string(id)] = std::to_string(n);
+  for (const auto& [id, n] : st.channel_message_counts)
+    counts[std::to_string(id)] = std::to_string(n);
   j["statistics"] = {{"message_count", std::to_string(st.message_count)},
                      {"schema_count", st.schema_count},
                      {"channel_count", st.channel_count},
@@ -106,11 +110,13 @@ int main(int argc, char** argv) {
         iac::mcap::testing::TestOptions(v.chunked, v.compression, v.chunk_size), 1500, ++seed);
     const std::string file = std::string(v.name) + ".mcap";
     std::ofstream(dir / file, std::ios::binary)
-        .write(reinterpret_cast<const char*>(s.bytes.data()), static_cast<std::streamsize>(s.bytes.size()));
+        .write(reinterpret_cast<const char*>(s.bytes.data()),
+               static_cast<std::streamsize>(s.bytes.size()));
     std::ofstream(dir / (std::string(v.name) + ".json"))
-        << Manifest(s, file, v.chunked, v.compression == Compression::kZstd ? "zstd" : "").dump(1) << "\n";
-    std::printf("%s: %zu bytes, %zu messages, %u chunks\n", file.c_str(), s.bytes.size(), s.messages.size(),
-                s.statistics.chunk_count);
+        << Manifest(s, file, v.chunked, v.compression == Compression::kZstd ? "zstd" : "").dump(1)
+        << "\n";
+    std::printf("%s: %zu bytes, %zu messages, %u chunks\n", file.c_str(), s.bytes.size(),
+                s.messages.size(), s.statistics.chunk_count);
   }
   return 0;
 }

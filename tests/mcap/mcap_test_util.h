@@ -51,7 +51,8 @@ inline const char* kTransitionIdl =
 
 inline const char* kProgressIdl =
     "module iac { module msg {\n"
-    "  @appendable struct LearningProgress { @key string run_id; uint64 step; @key uint32 region; double lp; };\n"
+    "  @appendable struct LearningProgress { @key string run_id; uint64 step; @key uint32 region; "
+    "double lp; };\n"
     "}; };\n";
 
 // Deterministic (seeded) default options with no time-based flushing, so
@@ -70,7 +71,8 @@ inline WriterOptions TestOptions(bool chunked, Compression compression, std::uin
 // QoS in the metadata), `n` messages with random sizes (some empty, one
 // bigger than a chunk), and with `extras` an attachment and a metadata
 // record in the middle.
-inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t seed, bool extras = true) {
+inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t seed,
+                          bool extras = true) {
   Sample s;
   auto sink = std::make_unique<MemorySink>();
   MemorySink* mem = sink.get();
@@ -115,7 +117,8 @@ inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t see
     } else if (w.statistics().chunk_count != chunks) {
       chunks = w.statistics().chunk_count;
       const ChunkIndex& ci = w.chunk_indexes().back();
-      for (; closed < s.messages.size(); ++closed) s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
+      for (; closed < s.messages.size(); ++closed)
+        s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
     }
     if (extras && i == n / 3) {
       Attachment a;
@@ -135,7 +138,8 @@ inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t see
   w.Close();
   if (options.chunked && closed < s.messages.size()) {
     const ChunkIndex& ci = w.chunk_indexes().back();
-    for (; closed < s.messages.size(); ++closed) s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
+    for (; closed < s.messages.size(); ++closed)
+      s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
   }
   s.bytes = mem->data();
   s.schemas = w.schemas();

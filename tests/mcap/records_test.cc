@@ -10,7 +10,9 @@
 namespace iac::mcap {
 namespace {
 
-ByteSpan Str(const std::string& s) { return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()}; }
+ByteSpan Str(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
 
 // The content of the single record in `rec`, after checking its prefix.
 ByteSpan Content(const std::vector<std::uint8_t>& rec, Opcode op) {

@@ -58,7 +58,8 @@ class TruncationTest : public ::testing::TestWithParam<Config> {};
 // exactly the messages of every complete chunk (unchunked: of every
 // complete message record), nothing more, nothing damaged.
 TEST_P(TruncationTest, EveryByteOffsetOfASmallFile) {
-  const Sample s = WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 400), 24, 11);
+  const Sample s =
+      WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 400), 24, 11);
   ASSERT_LT(s.bytes.size(), 20000u);
   if (GetParam().chunked) {
     ASSERT_GE(s.statistics.chunk_count, 4u);
@@ -72,10 +73,12 @@ TEST_P(TruncationTest, EveryByteOffsetOfASmallFile) {
 // Tests that a bigger file cut at sampled offsets (random, around every
 // chunk boundary, at message record ends) meets the same rule.
 TEST_P(TruncationTest, SampledOffsetsOfABiggerFile) {
-  const Sample s = WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 8192), 1500, 12);
+  const Sample s =
+      WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 8192), 1500, 12);
   std::mt19937_64 rng(12);
   std::vector<std::size_t> cuts;
-  for (int i = 0; i < 100; ++i) cuts.push_back(static_cast<std::size_t>(rng() % (s.bytes.size() + 1)));
+  for (int i = 0; i < 100; ++i)
+    cuts.push_back(static_cast<std::size_t>(rng() % (s.bytes.size() + 1)));
   for (const ChunkIndex& ci : s.chunk_indexes) {
     const std::size_t end = ci.chunk_start_offset + ci.chunk_length;
     cuts.insert(cuts.end(), {end - 1, end, end + 1, ci.chunk_start_offset + 9});
@@ -92,7 +95,8 @@ TEST_P(TruncationTest, SampledOffsetsOfABiggerFile) {
 // Tests that garbage after the last complete chunk (a torn write, a disk
 // that kept stale blocks) stops the scan there, with every earlier message.
 TEST_P(TruncationTest, GarbageTail) {
-  const Sample s = WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 1024), 200, 13);
+  const Sample s =
+      WriteSample(TestOptions(GetParam().chunked, GetParam().compression, 1024), 200, 13);
   std::mt19937_64 rng(13);
   for (int trial = 0; trial < 40; ++trial) {
     const std::size_t cut = static_cast<std::size_t>(rng() % s.bytes.size());
@@ -131,7 +135,8 @@ TEST(RecoveryTest, StatusSaysWhereAndWhy) {
   ReadAll(r, &st);
   EXPECT_EQ(st.end, ScanStatus::End::kTruncated);
   EXPECT_EQ(st.offset, second.chunk_start_offset);
-  EXPECT_NE(st.reason.find("Chunk record at offset " + std::to_string(second.chunk_start_offset)), std::string::npos)
+  EXPECT_NE(st.reason.find("Chunk record at offset " + std::to_string(second.chunk_start_offset)),
+            std::string::npos)
       << st.reason;
   EXPECT_NE(st.reason.find("cut short"), std::string::npos) << st.reason;
   EXPECT_NE(r.summary_problem().find("closing magic"), std::string::npos) << r.summary_problem();

@@ -83,7 +83,7 @@ TEST_P(RoundTripTest, EveryRecordKindReadsBack) {
   EXPECT_EQ(n(Opcode::kMetadataIndex), 1);
   EXPECT_EQ(n(Opcode::kSummaryOffset), GetParam().chunked ? 6 : 5);
   if (GetParam().chunked) {
-    EXPECT_EQ(n(Opcode::kSchema), 2);   // the summary's copies; the originals are in chunks
+    EXPECT_EQ(n(Opcode::kSchema), 2);  // the summary's copies; the originals are in chunks
     EXPECT_EQ(n(Opcode::kChannel), 3);
     EXPECT_EQ(n(Opcode::kMessage), 0);
     EXPECT_EQ(n(Opcode::kChunk), static_cast<int>(s.statistics.chunk_count));
@@ -178,7 +178,8 @@ TEST_P(RoundTripTest, FlushMakesEverythingReadableAndInfoDescribesIt) {
   MemorySink* mem = sink.get();
   McapWriter w(std::move(sink), Options(1 << 20));
   const std::uint16_t sc = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
-  const std::uint16_t ch = w.AddChannel(sc, "iac/transition", "cdr", {{"qos.reliability", "reliable"}});
+  const std::uint16_t ch =
+      w.AddChannel(sc, "iac/transition", "cdr", {{"qos.reliability", "reliable"}});
   const std::vector<std::uint8_t> data(64, 7);
   for (std::uint32_t i = 1; i <= 10; ++i) w.Write(Message{ch, i, 1000 + i, 900 + i, data});
   w.Flush();
@@ -239,7 +240,8 @@ TEST(WriterTest, RejectsUnknownIds) {
   McapWriter w(std::move(sink), TestOptions(true, Compression::kNone, 1024));
   EXPECT_THROW(w.AddChannel(5, "t", "cdr"), std::invalid_argument);
   const std::uint16_t ch = w.AddChannel(0, "t", "cdr");
-  EXPECT_THROW(w.Write(Message{static_cast<std::uint16_t>(ch + 1), 1, 1, 1, {}}), std::invalid_argument);
+  EXPECT_THROW(w.Write(Message{static_cast<std::uint16_t>(ch + 1), 1, 1, 1, {}}),
+               std::invalid_argument);
   EXPECT_THROW(w.Write(Message{0, 1, 1, 1, {}}), std::invalid_argument);
   w.Write(Message{ch, 1, 1, 1, {}});
   EXPECT_FALSE(w.failed());
@@ -256,7 +258,8 @@ class FailingSink : public Sink {
   FailingSink(std::vector<std::uint8_t>* out, std::size_t limit) : out_(out), limit_(limit) {}
   void Write(ByteSpan data) override {
     const std::size_t room = limit_ - std::min(limit_, out_->size());
-    out_->insert(out_->end(), data.begin(), data.begin() + static_cast<std::ptrdiff_t>(std::min(room, data.size())));
+    out_->insert(out_->end(), data.begin(),
+                 data.begin() + static_cast<std::ptrdiff_t>(std::min(room, data.size())));
     if (data.size() > room) throw McapIoError("disk full (test)");
   }
 
@@ -274,16 +277,19 @@ TEST(WriterTest, SinkFailureLeavesARecoverableFile) {
   std::vector<std::uint8_t> kept;
   bool threw = false;
   {
-    McapWriter w(std::make_unique<FailingSink>(&kept, limit), TestOptions(true, Compression::kZstd, 1024));
+    McapWriter w(std::make_unique<FailingSink>(&kept, limit),
+                 TestOptions(true, Compression::kZstd, 1024));
     const Sample replay = full;  // same seed, same calls
     const std::uint16_t s1 = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
-    const std::uint16_t s2 = w.AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
+    const std::uint16_t s2 =
+        w.AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
     w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
     w.AddChannel(s1, "iac/transition", "cdr", full.channels[0].metadata);
     w.AddChannel(s2, "iac/learning_progress", "cdr", full.channels[1].metadata);
     w.AddChannel(0, "iac/raw", "cdr", {});
     try {
-      for (const Msg& m : replay.messages) w.Write(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data});
+      for (const Msg& m : replay.messages)
+        w.Write(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data});
       w.Close();
     } catch (const McapError& e) {
       threw = true;
@@ -309,19 +315,22 @@ TEST(WriterTest, SinkFailureLeavesARecoverableFile) {
 // Tests that a recording process killed with SIGKILL leaves a file that
 // reads back every message of every chunk it had completed.
 TEST(WriterTest, SigkillLeavesEveryCompleteChunk) {
-  const std::filesystem::path path =
-      std::filesystem::temp_directory_path() / ("iac_mcap_sigkill_" + std::to_string(::getpid()) + ".mcap");
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("iac_mcap_sigkill_" + std::to_string(::getpid()) + ".mcap");
   constexpr int kMessages = 500;
   const WriterOptions o = TestOptions(true, Compression::kZstd, 4096);
   auto write_all = [&](McapWriter& w) {
     const std::uint16_t sc = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
-    const std::uint16_t ch = w.AddChannel(sc, "iac/transition", "cdr", {{"qos.reliability", "reliable"}});
+    const std::uint16_t ch =
+        w.AddChannel(sc, "iac/transition", "cdr", {{"qos.reliability", "reliable"}});
     std::vector<std::uint8_t> data(100);
     std::size_t closed = 0;  // messages in complete chunks
     for (int i = 0; i < kMessages; ++i) {
-      for (std::size_t k = 0; k < data.size(); ++k) data[k] = static_cast<std::uint8_t>(static_cast<std::size_t>(i) + k);
+      for (std::size_t k = 0; k < data.size(); ++k)
+        data[k] = static_cast<std::uint8_t>(static_cast<std::size_t>(i) + k);
       const auto before = w.statistics().chunk_count;
-      w.Write(Message{ch, static_cast<std::uint32_t>(i + 1), 1000u + static_cast<Timestamp>(i), 1000, data});
+      w.Write(Message{ch, static_cast<std::uint32_t>(i + 1), 1000u + static_cast<Timestamp>(i),
+                      1000, data});
       if (w.statistics().chunk_count != before) closed = static_cast<std::size_t>(i + 1);
     }
     return closed;
@@ -357,14 +366,16 @@ TEST(WriterTest, SigkillLeavesEveryCompleteChunk) {
 
 // Tests that the file sink writes exactly the bytes of the memory sink.
 TEST(WriterTest, FileAndMemoryAgree) {
-  const std::filesystem::path path =
-      std::filesystem::temp_directory_path() / ("iac_mcap_file_" + std::to_string(::getpid()) + ".mcap");
+  const std::filesystem::path path = std::filesystem::temp_directory_path() /
+                                     ("iac_mcap_file_" + std::to_string(::getpid()) + ".mcap");
   const WriterOptions o = TestOptions(true, Compression::kZstd, 1500);
   const Sample s = WriteSample(o, 100, 6);
   {
     auto w = McapWriter::Create(path, o);
-    const std::uint16_t s1 = w->AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
-    const std::uint16_t s2 = w->AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
+    const std::uint16_t s1 =
+        w->AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
+    const std::uint16_t s2 =
+        w->AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
     w->AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
     w->AddChannel(s1, "iac/transition", "cdr", s.channels[0].metadata);
     w->AddChannel(s2, "iac/learning_progress", "cdr", s.channels[1].metadata);
@@ -380,7 +391,8 @@ TEST(WriterTest, FileAndMemoryAgree) {
     w->Close();
   }
   std::ifstream in(path, std::ios::binary);
-  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                        std::istreambuf_iterator<char>());
   EXPECT_EQ(bytes, s.bytes);
   McapReader r = McapReader::Open(path);
   EXPECT_EQ(ReadAll(r), s.messages);
@@ -389,7 +401,8 @@ TEST(WriterTest, FileAndMemoryAgree) {
 
 // Tests that timestamps print as UTC with nanoseconds and as raw seconds.
 TEST(ReaderTest, FormatTimestamp) {
-  EXPECT_EQ(FormatTimestamp(1714564800123456789ull), "2024-05-01T12:00:00.123456789Z (1714564800.123456789)");
+  EXPECT_EQ(FormatTimestamp(1714564800123456789ull),
+            "2024-05-01T12:00:00.123456789Z (1714564800.123456789)");
   EXPECT_EQ(FormatTimestamp(5), "1970-01-01T00:00:00.000000005Z (0.000000005)");
 }
 

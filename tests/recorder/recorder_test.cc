@@ -65,14 +65,17 @@ struct Publisher {
 };
 
 std::unique_ptr<ChildProcess> StartRecorder(const std::filesystem::path& dir, std::uint32_t domain,
-                                            const std::string& run, std::vector<std::string> extra = {}) {
-  std::vector<std::string> args = {"--domain", std::to_string(domain), "--run-id", run, "--stack", "recorder",
-                                   "--dds-config", LoopbackXml(), "--out", (dir / "rec.mcap").string()};
+                                            const std::string& run,
+                                            std::vector<std::string> extra = {}) {
+  std::vector<std::string> args = {
+      "--domain", std::to_string(domain), "--run-id",    run,     "--stack",
+      "recorder", "--dds-config",         LoopbackXml(), "--out", (dir / "rec.mcap").string()};
   args.insert(args.end(), extra.begin(), extra.end());
   return std::make_unique<ChildProcess>(ServiceExe("recorder"), args, dir / "recorder.log");
 }
 
-std::vector<std::uint64_t> TransitionSteps(const std::filesystem::path& file, mcap::ScanStatus* st = nullptr) {
+std::vector<std::uint64_t> TransitionSteps(const std::filesystem::path& file,
+                                           mcap::ScanStatus* st = nullptr) {
   std::vector<std::uint64_t> steps;
   mcap::McapReader r = mcap::McapReader::Open(file);
   const mcap::ScanStatus s = r.ForEachMessage([&](const mcap::MessageView& v) {
@@ -130,13 +133,15 @@ TEST(RecorderTest, CountsEverySampleMissingFromAWritersSequence) {
     const dds::RawTopic* t = dds::FindStackTopic(c.topic);
     ASSERT_NE(t, nullptr) << c.topic;
     EXPECT_EQ(c.metadata.at("dds.type_name"), t->type_name);
-    EXPECT_EQ(c.metadata.at("qos.reliability"), *t->id == dds::TopicId::kServiceStatus ? "best_effort" : "reliable");
+    EXPECT_EQ(c.metadata.at("qos.reliability"),
+              *t->id == dds::TopicId::kServiceStatus ? "best_effort" : "reliable");
   }
   // info shows it.
   ChildProcess info(IAC_TOOL_EXE, {"info", (dir / "rec.mcap").string()}, dir / "info.txt");
   ASSERT_TRUE(info.Wait(20s));
   EXPECT_EQ(info.exit_code(), 0);
-  EXPECT_NE(ReadFile(dir / "info.txt").find("missed samples: 4 (sequence gaps 4"), std::string::npos)
+  EXPECT_NE(ReadFile(dir / "info.txt").find("missed samples: 4 (sequence gaps 4"),
+            std::string::npos)
       << ReadFile(dir / "info.txt");
 }
 
@@ -185,7 +190,8 @@ TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsT
     for (std::size_t c = end - 8; c <= end + 8 && c <= bytes.size(); ++c) cuts.insert(c);
   }
   for (const std::size_t cut : cuts) {
-    std::vector<std::uint8_t> prefix(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(cut));
+    std::vector<std::uint8_t> prefix(bytes.begin(),
+                                     bytes.begin() + static_cast<std::ptrdiff_t>(cut));
     std::uint64_t want = 0;
     for (const auto& [end, n] : chunk_end_and_count) {
       if (end <= cut) want = n;
@@ -222,7 +228,8 @@ TEST(RecorderTest, ToolNamesTheDamageOfACorruptRecordingAndNeverCrashes) {
   ASSERT_TRUE(cat.Wait(20s));
   EXPECT_EQ(cat.exit_code(), 1);
   const std::string out = ReadFile(dir / "cat.txt");
-  EXPECT_NE(out.find("is corrupt: Chunk record at offset"), std::string::npos) << out.substr(out.size() - 500);
+  EXPECT_NE(out.find("is corrupt: Chunk record at offset"), std::string::npos)
+      << out.substr(out.size() - 500);
   EXPECT_NE(out.find("CRC mismatch"), std::string::npos);
   // Not MCAP at all: a clear error, status 2.
   std::ofstream(dir / "text.mcap") << "hello, not a recording\n";

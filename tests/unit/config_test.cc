@@ -107,8 +107,7 @@ TEST(ConfigTest, PartialJsonSetsOnlyItsFields) {
   want.expert.k = 3;
   EXPECT_EQ(e, want);
   // The "unspecified" enum value and null both mean the default.
-  EXPECT_EQ(ParseExperimentJson(
-                R"({"policy":{"kind":"KIND_UNSPECIFIED","epsilon":null}})"),
+  EXPECT_EQ(ParseExperimentJson(R"({"policy":{"kind":"KIND_UNSPECIFIED","epsilon":null}})"),
             Experiment{});
   // proto3 JSON also accepts 64-bit integers as strings.
   EXPECT_EQ(ParseExperimentJson(R"({"steps":"1234"})").steps, 1234u);
@@ -162,21 +161,18 @@ TEST(ConfigTest, ToJsonPrintsEveryFieldWithDefaults) {
 // Tests that an unknown field, at the top level or nested, is named.
 TEST(ConfigTest, RefusesUnknownFields) {
   EXPECT_THAT(RefusedOn(R"({"stepz":10})", "stepz"), HasSubstr("unknown field"));
-  EXPECT_THAT(RefusedOn(R"({"policy":{"foo":1}})", "policy.foo"),
-              HasSubstr("unknown field"));
+  EXPECT_THAT(RefusedOn(R"({"policy":{"foo":1}})", "policy.foo"), HasSubstr("unknown field"));
   RefusedOn(R"({"toy_room":{"max_distance":1,"radius":2}})", "toy_room.radius");
   // camelCase names are not the schema's (only snake_case is documented),
   // but protobuf accepts them as aliases; they still land on the right field.
-  EXPECT_EQ(ParseExperimentJson(R"({"regions":{"splitThreshold":40}})")
-                .regions.split_threshold,
+  EXPECT_EQ(ParseExperimentJson(R"({"regions":{"splitThreshold":40}})").regions.split_threshold,
             40u);
 }
 
 // Tests that a value of the wrong JSON type is refused and named.
 TEST(ConfigTest, RefusesIllTypedValues) {
   EXPECT_THAT(RefusedOn(R"({"steps":"many"})", "steps"), HasSubstr("many"));
-  EXPECT_THAT(RefusedOn(R"({"policy":{"epsilon":"x"}})", "policy.epsilon"),
-              HasSubstr("\"x\""));
+  EXPECT_THAT(RefusedOn(R"({"policy":{"epsilon":"x"}})", "policy.epsilon"), HasSubstr("\"x\""));
   RefusedOn(R"({"steps":-1})", "steps");
   RefusedOn(R"({"steps":1.5})", "steps");
   RefusedOn(R"({"runs":5000000000})", "runs");
@@ -211,8 +207,7 @@ TEST(ConfigTest, RefusesOutOfRangeValues) {
   RefusedOn(R"({"runs":1025})", "runs");
   EXPECT_EQ(ParseExperimentJson(R"({"runs":1024})").runs, 1024u);
   RefusedOn(R"({"output":""})", "output");
-  EXPECT_THAT(RefusedOn(R"({"policy":{"epsilon":1.5}})", "policy.epsilon"),
-              HasSubstr("[0, 1]"));
+  EXPECT_THAT(RefusedOn(R"({"policy":{"epsilon":1.5}})", "policy.epsilon"), HasSubstr("[0, 1]"));
   RefusedOn(R"({"policy":{"epsilon":-0.01}})", "policy.epsilon");
   EXPECT_EQ(ParseExperimentJson(R"({"policy":{"epsilon":1}})").policy.epsilon, 1.0);
   EXPECT_EQ(ParseExperimentJson(R"({"policy":{"epsilon":0}})").policy.epsilon, 0.0);
@@ -234,21 +229,18 @@ TEST(ConfigTest, RefusesOutOfRangeValues) {
   RefusedOn(R"({"regions":{"split_threshold":1}})", "regions.split_threshold");
   RefusedOn(R"({"regions":{"min_child_size":0}})", "regions.min_child_size");
   // T = 250: a splitting region holds 251, so each side can keep up to 125.
-  EXPECT_EQ(ParseExperimentJson(R"({"regions":{"min_child_size":125}})")
-                .regions.min_child_size,
+  EXPECT_EQ(ParseExperimentJson(R"({"regions":{"min_child_size":125}})").regions.min_child_size,
             125u);
   RefusedOn(R"({"regions":{"min_child_size":126}})", "regions.min_child_size");
   // T = 2 (the smallest): 3 exemplars, one on each side at least.
-  RefusedOn(R"({"regions":{"split_threshold":2,"min_child_size":2}})",
-            "regions.min_child_size");
+  RefusedOn(R"({"regions":{"split_threshold":2,"min_child_size":2}})", "regions.min_child_size");
   RefusedOn(R"({"regions":{"split_threshold":18446744073709551615,)"
             R"("min_child_size":18446744073709551615}})",
             "regions.min_child_size");
   RefusedOn(R"({"expert":{"k":0}})", "expert.k");
   RefusedOn(R"({"expert":{"lwr_ridge":-1e-9}})", "expert.lwr_ridge");
   // proto3 JSON spells non-finite doubles as strings.
-  EXPECT_THAT(RefusedOn(R"({"policy":{"epsilon":"NaN"}})", "policy.epsilon"),
-              HasSubstr("finite"));
+  EXPECT_THAT(RefusedOn(R"({"policy":{"epsilon":"NaN"}})", "policy.epsilon"), HasSubstr("finite"));
   RefusedOn(R"({"expert":{"lwr_ridge":"Infinity"}})", "expert.lwr_ridge");
   RefusedOn(R"({"policy":{"progress_weight":"-Infinity"}})", "policy.progress_weight");
   RefusedOn(R"({"policy":{"sensor_weights":[0,"NaN"]}})", "policy.sensor_weights[1]");
@@ -259,14 +251,12 @@ TEST(ConfigTest, RefusesOutOfRangeValues) {
 TEST(ConfigTest, SensorWeightsMatchTheWorld) {
   EXPECT_THAT(RefusedOn(R"({"policy":{"sensor_weights":[1,2]}})", "policy.sensor_weights"),
               HasSubstr("(1), got 2"));
-  EXPECT_EQ(ParseExperimentJson(R"({"policy":{"sensor_weights":[0.5]}})")
-                .policy.sensor_weights,
+  EXPECT_EQ(ParseExperimentJson(R"({"policy":{"sensor_weights":[0.5]}})").policy.sensor_weights,
             std::vector<double>{0.5});
   EXPECT_THAT(RefusedOn(R"({"world":"playground","policy":{"sensor_weights":[1]}})",
                         "policy.sensor_weights"),
               HasSubstr("(3), got 1"));
-  EXPECT_EQ(ParseExperimentJson(
-                R"({"world":"playground","policy":{"sensor_weights":[0,1,0]}})")
+  EXPECT_EQ(ParseExperimentJson(R"({"world":"playground","policy":{"sensor_weights":[0,1,0]}})")
                 .policy.sensor_weights,
             (std::vector<double>{0, 1, 0}));
 }
@@ -274,15 +264,12 @@ TEST(ConfigTest, SensorWeightsMatchTheWorld) {
 // Tests that the worlds' own checks come back as ConfigErrors on the
 // prefixed field, for both worlds whichever one runs.
 TEST(ConfigTest, RefusesBadWorldParameters) {
-  EXPECT_THAT(RefusedOn(R"({"toy_room":{"unlearnable_share":1.2}})",
-                        "toy_room.unlearnable_share"),
+  EXPECT_THAT(RefusedOn(R"({"toy_room":{"unlearnable_share":1.2}})", "toy_room.unlearnable_share"),
               HasSubstr("1.2"));
   RefusedOn(R"({"toy_room":{"max_distance":0}})", "toy_room.max_distance");
   RefusedOn(R"({"toy_room":{"sensor_noise":-0.1}})", "toy_room.sensor_noise");
-  RefusedOn(R"({"world":"toy_room","playground":{"gaze_radius":0}})",
-            "playground.gaze_radius");
-  RefusedOn(R"({"world":"playground","playground":{"bite_depth":1.5}})",
-            "playground.bite_depth");
+  RefusedOn(R"({"world":"toy_room","playground":{"gaze_radius":0}})", "playground.gaze_radius");
+  RefusedOn(R"({"world":"playground","playground":{"bite_depth":1.5}})", "playground.bite_depth");
 }
 
 // Tests that a key given twice is named rather than silently resolved, and
@@ -336,8 +323,8 @@ TEST(ConfigTest, OverridesApplyOntoTheFile) {
                               R"({"policy":{"epsilon":0.2,"candidates":50},"steps":300})");
   const Experiment e = LoadExperiment(
       file, {"policy.epsilon=0.05", "steps=10", "steps=20", "world=playground",
-             "policy.sensor_weights=[0, 1, 0.5]", "expert.monolithic=true",
-             "run_id=42", "output=\"quoted dir\"", "regions.split_threshold=\"64\""});
+             "policy.sensor_weights=[0, 1, 0.5]", "expert.monolithic=true", "run_id=42",
+             "output=\"quoted dir\"", "regions.split_threshold=\"64\""});
   EXPECT_EQ(e.policy.epsilon, 0.05);
   EXPECT_EQ(e.policy.candidates, 50u);
   EXPECT_EQ(e.steps, 20u);
@@ -348,8 +335,7 @@ TEST(ConfigTest, OverridesApplyOntoTheFile) {
   EXPECT_EQ(e.output, "quoted dir");
   EXPECT_EQ(e.regions.split_threshold, 64u);
   // null puts a field back to its default.
-  EXPECT_EQ(LoadExperiment(file, {"policy.epsilon=null"}).policy.epsilon,
-            PolicyParams{}.epsilon);
+  EXPECT_EQ(LoadExperiment(file, {"policy.epsilon=null"}).policy.epsilon, PolicyParams{}.epsilon);
   std::filesystem::remove(file);
 }
 
@@ -364,8 +350,7 @@ TEST(ConfigTest, RefusesBadOverrides) {
   EXPECT_THAT(through, HasSubstr("not an object"));
   EXPECT_THAT(ErrorOf(std::nullopt, {"steps.x=1"}), HasSubstr("steps: "));
   EXPECT_THAT(ErrorOf(std::nullopt, {"policy.epsilon.x=1"}), HasSubstr("policy.epsilon: "));
-  EXPECT_THAT(ErrorOf(std::nullopt, {"policy=5", "policy.epsilon=0.1"}),
-              HasSubstr("policy: "));
+  EXPECT_THAT(ErrorOf(std::nullopt, {"policy=5", "policy.epsilon=0.1"}), HasSubstr("policy: "));
   EXPECT_THAT(ErrorOf(std::nullopt, {"policy.foo=1"}), HasSubstr("policy.foo: unknown field"));
   EXPECT_THAT(ErrorOf(std::nullopt, {"policy.epsilon=lots"}), HasSubstr("policy.epsilon"));
   EXPECT_THAT(ErrorOf(std::nullopt, {"expert.kind=KNNN"}), HasSubstr("expert.kind"));
@@ -380,8 +365,7 @@ TEST(ConfigTest, NamesAMissingOrBadFile) {
   const std::string what = ErrorOf(missing, {});
   EXPECT_THAT(what, HasSubstr(missing.string()));
   EXPECT_THAT(what, HasSubstr("No such file"));
-  EXPECT_THAT(ErrorOf(std::filesystem::path(::testing::TempDir()), {}),
-              HasSubstr("directory"));
+  EXPECT_THAT(ErrorOf(std::filesystem::path(::testing::TempDir()), {}), HasSubstr("directory"));
   const auto bad = WriteTemp("config_test_bad.json", R"({"steps": 5,})");
   EXPECT_THAT(ErrorOf(bad, {}), HasSubstr(bad.string()));
   const auto list = WriteTemp("config_test_list.json", "[1, 2]");

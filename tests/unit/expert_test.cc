@@ -13,8 +13,10 @@ namespace {
 WorldSpec Spec(std::size_t motors, std::size_t sensors) {
   WorldSpec s;
   s.name = "test";
-  for (std::size_t i = 0; i < motors; ++i) s.motors.push_back({"m" + std::to_string(i), -1.0, 1.0 + static_cast<double>(i)});
-  for (std::size_t i = 0; i < sensors; ++i) s.sensors.push_back({"s" + std::to_string(i), 0.0, 10.0});
+  for (std::size_t i = 0; i < motors; ++i)
+    s.motors.push_back({"m" + std::to_string(i), -1.0, 1.0 + static_cast<double>(i)});
+  for (std::size_t i = 0; i < sensors; ++i)
+    s.sensors.push_back({"s" + std::to_string(i), 0.0, 10.0});
   return s;
 }
 
@@ -56,7 +58,8 @@ TEST_F(ExpertTest, NearestNeighbourMatchesLinearScan) {
   Rng rng(5);
   std::vector<float> q(spec_.sm_dim()), out(2);
   for (int t = 0; t < 500; ++t) {
-    for (std::size_t j = 0; j < q.size(); ++j) q[j] = static_cast<float>(rng.Uniform(spec_.sm_lo(j), spec_.sm_hi(j)));
+    for (std::size_t j = 0; j < q.size(); ++j)
+      q[j] = static_cast<float>(rng.Uniform(spec_.sm_lo(j), spec_.sm_hi(j)));
     std::size_t best = 0;
     for (std::size_t i = 1; i < block_.size(); ++i) {
       if (Dist(block_.sm(i), q) < Dist(block_.sm(best), q)) best = i;
@@ -73,10 +76,12 @@ TEST_F(ExpertTest, NearestRowsAreTheKClosest) {
   std::vector<float> q(spec_.sm_dim());
   const Metric metric(spec_);
   for (int t = 0; t < 100; ++t) {
-    for (std::size_t j = 0; j < q.size(); ++j) q[j] = static_cast<float>(rng.Uniform(spec_.sm_lo(j), spec_.sm_hi(j)));
+    for (std::size_t j = 0; j < q.size(); ++j)
+      q[j] = static_cast<float>(rng.Uniform(spec_.sm_lo(j), spec_.sm_hi(j)));
     std::vector<std::size_t> all(block_.size());
     std::iota(all.begin(), all.end(), 0);
-    std::stable_sort(all.begin(), all.end(), [&](auto a, auto b) { return Dist(block_.sm(a), q) < Dist(block_.sm(b), q); });
+    std::stable_sort(all.begin(), all.end(),
+                     [&](auto a, auto b) { return Dist(block_.sm(a), q) < Dist(block_.sm(b), q); });
     const auto got = NearestRows(block_, metric, q, 7);
     ASSERT_EQ(got.size(), 7u);
     for (std::size_t i = 0; i < 7; ++i) EXPECT_EQ(got[i], all[i]);
@@ -103,10 +108,13 @@ TEST_F(ExpertTest, LwrRecoversAnAffineMap) {
   // ridge), where nearest neighbour cannot.
   ExemplarBlock b(spec_.sm_dim(), 2);
   Rng rng(9);
-  auto f = [](std::span<const float> x) { return 1.0 + 0.5 * x[0] - 0.25 * x[1] + 0.1 * x[2] + 0.2 * x[3]; };
+  auto f = [](std::span<const float> x) {
+    return 1.0 + 0.5 * x[0] - 0.25 * x[1] + 0.1 * x[2] + 0.2 * x[3];
+  };
   std::vector<float> sm(spec_.sm_dim()), y(2);
   for (int i = 0; i < 200; ++i) {
-    for (std::size_t j = 0; j < sm.size(); ++j) sm[j] = static_cast<float>(rng.Uniform(spec_.sm_lo(j), spec_.sm_hi(j)));
+    for (std::size_t j = 0; j < sm.size(); ++j)
+      sm[j] = static_cast<float>(rng.Uniform(spec_.sm_lo(j), spec_.sm_hi(j)));
     y[0] = static_cast<float>(f(sm));
     y[1] = 2.0f;
     b.Append(sm, y);

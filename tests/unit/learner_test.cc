@@ -156,8 +156,8 @@ TEST(LearnerMonolithicTest, OneExpertSeesEveryExemplar) {
   ep.monolithic = true;
   Learner mono(ToySpec(), ep, rp, ProgressParams{});
   Learner regional(ToySpec(), ExpertParams{}, rp, ProgressParams{});
-  const float rows[5][4] = {{0.1f, 1, 0, 0}, {0.1f, 1, 0, 0}, {0.48f, 1, 0, 0},
-                            {0.52f, -1, 0, 1}, {0.9f, -1, 0, 1}};
+  const float rows[5][4] = {
+      {0.1f, 1, 0, 0}, {0.1f, 1, 0, 0}, {0.48f, 1, 0, 0}, {0.52f, -1, 0, 1}, {0.9f, -1, 0, 1}};
   for (int i = 0; i < 5; ++i) {
     mono.Learn(std::span(rows[i], 3), std::span(rows[i] + 3, 1), static_cast<std::uint64_t>(i));
     regional.Learn(std::span(rows[i], 3), std::span(rows[i] + 3, 1), static_cast<std::uint64_t>(i));

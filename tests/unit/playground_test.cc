@@ -64,7 +64,8 @@ std::array<int, 4> Labels(const Playground& w, const Action& m, const Sense& s) 
   return out;
 }
 
-// Tests that the spec declares the paper's five motors, three binary sensors and the two exclusive primitives.
+// Tests that the spec declares the paper's five motors, three binary sensors and the two exclusive
+// primitives.
 TEST(PlaygroundTest, SpecDeclaresChannelsAndPrimitives) {
   const Playground w;
   const WorldSpec& s = w.spec();
@@ -107,7 +108,8 @@ TEST(PlaygroundTest, ResetZerosState) {
   for (float v : w.sensors()) EXPECT_EQ(v, 0.0f);
 }
 
-// Tests that the same seed and actions give the same sensor sequence, and another seed a different one.
+// Tests that the same seed and actions give the same sensor sequence, and another seed a different
+// one.
 TEST(PlaygroundTest, SameSeedSameSequence) {
   PlaygroundParams p;
   p.spontaneous_oscillation = 0.3;
@@ -147,7 +149,8 @@ TEST(PlaygroundTest, ObjectSeenByGaze) {
   EXPECT_EQ(Step(w, Bash(0.25f, 0.3f, 0.1f, 0.9f))[0], 1.0f);
 }
 
-// Tests that a bite succeeds only when looking at the bitable object with the depth within tolerance of 0.6.
+// Tests that a bite succeeds only when looking at the bitable object with the depth within
+// tolerance of 0.6.
 TEST(PlaygroundTest, BiteNeedsGazeAndDepth) {
   Playground w(Quiet());
   EXPECT_EQ(Step(w, Bite(0.25f, 0.3f, 0.6f)), (Sense{1, 1, 0}));
@@ -169,7 +172,8 @@ TEST(PlaygroundTest, BiteNeedsGazeAndDepth) {
   EXPECT_EQ(Step(w, kLookBitable), (Sense{1, 0, 0}));
 }
 
-// Tests that a bash is seen oscillating only with gaze on the bashable object, the angle near 0.4 and strength >= 0.5.
+// Tests that a bash is seen oscillating only with gaze on the bashable object, the angle near 0.4
+// and strength >= 0.5.
 TEST(PlaygroundTest, BashNeedsGazeAngleAndStrength) {
   Playground w(Quiet());
   EXPECT_EQ(Step(w, Bash(0.75f, 0.3f, 0.8f, 0.4f)), (Sense{1, 0, 1}));
@@ -255,7 +259,8 @@ TEST(PlaygroundTest, SpontaneousStreamIndependentOfActions) {
   EXPECT_GT(fired, 400);
 }
 
-// Tests that with spontaneous_oscillation = 0 the oscillation sensor fires only on successful bashes.
+// Tests that with spontaneous_oscillation = 0 the oscillation sensor fires only on successful
+// bashes.
 TEST(PlaygroundTest, NoSpontaneousMeansNoFalseOscillation) {
   Playground w(Quiet());
   w.Reset(6);
@@ -274,7 +279,8 @@ TEST(PlaygroundTest, NoSpontaneousMeansNoFalseOscillation) {
   for (int t = 0; t < 5000; ++t) ASSERT_EQ(Step(w, kLookBashable)[2], 0.0f);
 }
 
-// Tests that with spontaneous_oscillation = 1 the sensor always fires but the bash label stays 0 unless a bash caused it.
+// Tests that with spontaneous_oscillation = 1 the sensor always fires but the bash label stays 0
+// unless a bash caused it.
 TEST(PlaygroundTest, SpontaneousOscillationIsNotLabelledABash) {
   PlaygroundParams p;
   p.spontaneous_oscillation = 1.0;
@@ -355,7 +361,8 @@ TEST(PlaygroundTest, LabelsDescribeTheStep) {
   EXPECT_THROW(w.Label(kLookNowhere, Sense{0, 0, 0}, too_small), std::invalid_argument);
 }
 
-// Tests that a half-off primitive, -1 outside a primitive, NaN, out-of-range and wrong size throw naming the channel, leaving state and stream unchanged.
+// Tests that a half-off primitive, -1 outside a primitive, NaN, out-of-range and wrong size throw
+// naming the channel, leaving state and stream unchanged.
 TEST(PlaygroundTest, BadActionsRejectedStateUnchanged) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   struct Case {
@@ -363,9 +370,9 @@ TEST(PlaygroundTest, BadActionsRejectedStateUnchanged) {
     std::string names;
   };
   const std::vector<Case> cases = {
-      {{0.75f, 0.3f, -1.0f, 0.4f, -1.0f}, "'bash'"},       // strength off, angle on
-      {{0.75f, 0.3f, 0.8f, -1.0f, -1.0f}, "'bash'"},       // angle off, strength on
-      {{-1.0f, 0.3f, -1.0f, -1.0f, -1.0f}, "'pan'"},       // pan has no off value
+      {{0.75f, 0.3f, -1.0f, 0.4f, -1.0f}, "'bash'"},  // strength off, angle on
+      {{0.75f, 0.3f, 0.8f, -1.0f, -1.0f}, "'bash'"},  // angle off, strength on
+      {{-1.0f, 0.3f, -1.0f, -1.0f, -1.0f}, "'pan'"},  // pan has no off value
       {{0.3f, -1.0f, -1.0f, -1.0f, -1.0f}, "'tilt'"},
       {{0.3f, 0.3f, -1.0f, -1.0f, -0.5f}, "'crouch_depth'"},  // only -1 means off
       {{0.3f, 0.3f, -0.5f, -0.5f, -1.0f}, "'bash_strength'"},
@@ -447,8 +454,7 @@ TEST(PlaygroundTest, BadParamsNameTheField) {
       const Playground w(p);
       ADD_FAILURE() << "no throw for " << c.name << " = " << c.value;
     } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string("playground.") + c.name),
-                std::string::npos)
+      EXPECT_NE(std::string(e.what()).find(std::string("playground.") + c.name), std::string::npos)
           << e.what();
     }
   }
@@ -460,7 +466,8 @@ TEST(PlaygroundTest, BadParamsNameTheField) {
   EXPECT_NO_THROW(Playground{ok});
 }
 
-// Tests that overlapping gaze discs (objects at most 2 * gaze_radius apart) are refused with a message naming gaze_radius.
+// Tests that overlapping gaze discs (objects at most 2 * gaze_radius apart) are refused with a
+// message naming gaze_radius.
 TEST(PlaygroundTest, OverlappingGazeDiscsRejected) {
   const auto message = [](const PlaygroundParams& p) -> std::string {
     try {

@@ -61,8 +61,10 @@ TEST(ProgressTest, MatchesFormulasOverLongRandomSequences) {
       all.push_back(e);
       w.Push(e);
       const Brute b = FromList(all, c[0], c[1]);
-      ASSERT_NEAR(w.mean_error(), b.mean, 1e-9) << "theta " << c[0] << " tau " << c[1] << " i " << i;
-      ASSERT_NEAR(w.progress(), b.progress, 1e-9) << "theta " << c[0] << " tau " << c[1] << " i " << i;
+      ASSERT_NEAR(w.mean_error(), b.mean, 1e-9)
+          << "theta " << c[0] << " tau " << c[1] << " i " << i;
+      ASSERT_NEAR(w.progress(), b.progress, 1e-9)
+          << "theta " << c[0] << " tau " << c[1] << " i " << i;
     }
     EXPECT_EQ(w.count(), 5000u);
   }

@@ -38,8 +38,8 @@ TEST(RunnerTest, SameSeedAndConfigGiveTheSameTrace) {
   // Tests determinism: two runs of one seed agree on every step and split,
   // for both worlds and every policy; another seed differs.
   for (const char* world : {"toy_room", "playground"}) {
-    for (PolicyKind k : {PolicyKind::kIac, PolicyKind::kMax, PolicyKind::kRandom,
-                         PolicyKind::kGlobalProgress}) {
+    for (PolicyKind k :
+         {PolicyKind::kIac, PolicyKind::kMax, PolicyKind::kRandom, PolicyKind::kGlobalProgress}) {
       Experiment c;
       c.world = world;
       c.steps = 1200;
@@ -98,7 +98,9 @@ TEST(RunnerTest, BatchWritesTraceSplitsAndSummary) {
     std::ifstream trace(run / "trace.csv");
     std::string line;
     std::getline(trace, line);
-    EXPECT_EQ(line, "step,m_left,m_right,m_frequency,s_distance,next_distance,region,error,progress,greedy,zone");
+    EXPECT_EQ(line,
+              "step,m_left,m_right,m_frequency,s_distance,next_distance,region,error,progress,"
+              "greedy,zone");
     std::size_t rows = 0;
     while (std::getline(trace, line)) ++rows;
     EXPECT_EQ(rows, 600u);

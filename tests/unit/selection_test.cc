@@ -53,7 +53,8 @@ TEST(SelectionTest, SoftmaxDrawsInProportionToExpOfValueOverTemperature) {
 TEST(SelectionTest, SoftmaxDoesNotOverflowOnLargeValues) {
   Rng rng(1, 1);
   const std::vector<double> v{1e6, 1e6 + 1, 0};
-  for (int i = 0; i < 100; ++i) EXPECT_EQ(Policy::DrawIndex(v, SelectionRule::kSoftmax, 1e-3, rng), 1u);
+  for (int i = 0; i < 100; ++i)
+    EXPECT_EQ(Policy::DrawIndex(v, SelectionRule::kSoftmax, 1e-3, rng), 1u);
 }
 
 // One motor in [0, 1] cut at 0.5: region 1 below, region 2 above.
@@ -96,7 +97,8 @@ TEST_F(RuleOnPartition, ProportionalOverCandidatesMatchesTheBruteForceMixture) {
     double exact = 0;
     for (std::size_t k = 0; k <= K; ++k) {
       double binom = 1;
-      for (std::size_t i = 0; i < k; ++i) binom = binom * static_cast<double>(K - i) / static_cast<double>(i + 1);
+      for (std::size_t i = 0; i < k; ++i)
+        binom = binom * static_cast<double>(K - i) / static_cast<double>(i + 1);
       const double pk = binom / std::pow(2.0, static_cast<double>(K));
       const double kb = static_cast<double>(k) * b, ka = static_cast<double>(K - k) * a;
       exact += pk * (kb + ka > 0 ? kb / (kb + ka) : 0.5);

@@ -89,7 +89,8 @@ TEST(SplitTest, MatchesBruteForceOnRandomBlocks) {
       EXPECT_DOUBLE_EQ(got.cut, want.cut) << "trial " << trial;
     }
     std::size_t left = 0;
-    for (std::size_t i = 0; i < b.size(); ++i) left += static_cast<double>(b.sm(i)[got.dim]) < got.cut;
+    for (std::size_t i = 0; i < b.size(); ++i)
+      left += static_cast<double>(b.sm(i)[got.dim]) < got.cut;
     EXPECT_EQ(got.left_count, left);
     EXPECT_GE(left, min_child);
     EXPECT_GE(b.size() - left, min_child);

@@ -152,7 +152,8 @@ TEST(ToyRoomTest, InitialDistanceUniformOverSeeds) {
   EXPECT_NEAR(s.var, 4.0 / 12.0, 0.03);
 }
 
-// Tests that in f3 the sensed distance is 0 plus clamped noise: never negative, within a few sigma, about half exactly 0.
+// Tests that in f3 the sensed distance is 0 plus clamped noise: never negative, within a few sigma,
+// about half exactly 0.
 TEST(ToyRoomTest, F3DistanceIsZeroWithinNoise) {
   ToyRoom w;  // sensor_noise 0.01
   w.Reset(3);
@@ -183,7 +184,8 @@ TEST(ToyRoomTest, F3NoiselessIsExactlyZero) {
   }
 }
 
-// Tests that in f1 the next distance is uniform and independent of the action and of the previous distance.
+// Tests that in f1 the next distance is uniform and independent of the action and of the previous
+// distance.
 TEST(ToyRoomTest, F1DistanceIndependentOfAction) {
   ToyRoom w;
   w.Reset(17);
@@ -195,7 +197,8 @@ TEST(ToyRoomTest, F1DistanceIndependentOfAction) {
     const double lt = actions.Uniform(-1.0, 1.0);
     const double rt = actions.Uniform(-1.0, 1.0);
     const double ft = actions.Uniform(0.0, 0.33);
-    const float dt = Step(w, static_cast<float>(lt), static_cast<float>(rt), static_cast<float>(ft));
+    const float dt =
+        Step(w, static_cast<float>(lt), static_cast<float>(rt), static_cast<float>(ft));
     ASSERT_GE(dt, 0.0f);
     ASSERT_LE(dt, 1.0f);
     d.push_back(dt);
@@ -248,7 +251,8 @@ TEST(ToyRoomTest, F2StraightAheadHandWorked) {
   EXPECT_FLOAT_EQ(Step(w, 0.5f, 0.5f, kF2), 0.125f);
 }
 
-// Tests that a pure spin (l = -r) leaves the distance unchanged: v = 0, so the arc has no displacement.
+// Tests that a pure spin (l = -r) leaves the distance unchanged: v = 0, so the arc has no
+// displacement.
 TEST(ToyRoomTest, F2PureSpinKeepsDistance) {
   ToyRoom w(Noiseless());
   w.Reset(0);
@@ -259,7 +263,8 @@ TEST(ToyRoomTest, F2PureSpinKeepsDistance) {
   EXPECT_EQ(Step(w, 0.0f, 0.0f, kF2), 0.5f);
 }
 
-// Tests that hand-computed arcs match: l = 0, r = 1 from d = 0.5 gives sqrt((0.5 - x)^2 + y^2) = 0.3902545.
+// Tests that hand-computed arcs match: l = 0, r = 1 from d = 0.5 gives sqrt((0.5 - x)^2 + y^2) =
+// 0.3902545.
 TEST(ToyRoomTest, F2ArcHandComputed) {
   // v = (0 + 1)/2 * 0.25 = 0.125, w = (1 - 0)/2 * pi/2 = pi/4,
   // x = (v/w) sin w = (0.5/pi)(0.7071068) = 0.1125395,
@@ -279,7 +284,8 @@ TEST(ToyRoomTest, F2ArcHandComputed) {
   EXPECT_NEAR(Step(w, 1.0f, 0.5f, kF2), 0.0764711, 1e-6);
 }
 
-// Tests that the f2 map is non-linear: it depends on l and r separately, not only on l + r, and passing the toy folds the distance.
+// Tests that the f2 map is non-linear: it depends on l and r separately, not only on l + r, and
+// passing the toy folds the distance.
 TEST(ToyRoomTest, F2IsNonLinear) {
   ToyRoom w(Noiseless());
   w.Reset(0);
@@ -295,7 +301,8 @@ TEST(ToyRoomTest, F2IsNonLinear) {
   EXPECT_EQ(Step(w, 1.0f, 1.0f, kF2), 0.25f);
 }
 
-// Tests that f2 is a deterministic function of (l, r, d): with noise 0 the same state and action give the same distance.
+// Tests that f2 is a deterministic function of (l, r, d): with noise 0 the same state and action
+// give the same distance.
 TEST(ToyRoomTest, F2IsDeterministicWithoutNoise) {
   ToyRoom a(Noiseless()), b(Noiseless());
   a.Reset(1);
@@ -310,7 +317,8 @@ TEST(ToyRoomTest, F2IsDeterministicWithoutNoise) {
   }
 }
 
-// Tests that in f2 with default noise the sensed distance scatters around the noiseless one by about sensor_noise.
+// Tests that in f2 with default noise the sensed distance scatters around the noiseless one by
+// about sensor_noise.
 TEST(ToyRoomTest, F2NoiseHasDeclaredSpread) {
   ToyRoom w;
   w.Reset(8);
@@ -328,7 +336,8 @@ TEST(ToyRoomTest, F2NoiseHasDeclaredSpread) {
   EXPECT_NEAR(std::sqrt(sum2 / n), 0.01, 0.001);
 }
 
-// Tests that the true distance is clamped at max_distance when backing into the wall, and noise is clamped at 0 and max.
+// Tests that the true distance is clamped at max_distance when backing into the wall, and noise is
+// clamped at 0 and max.
 TEST(ToyRoomTest, ClampsAtZeroAndMax) {
   ToyRoom w(Noiseless());
   w.Reset(0);
@@ -345,9 +354,9 @@ TEST(ToyRoomTest, ClampsAtZeroAndMax) {
   int at_zero = 0, at_max = 0;
   Rng actions(9);
   for (int t = 0; t < 2000; ++t) {
-    const float d = Step(loud, static_cast<float>(actions.Uniform(-1.0, 1.0)),
-                         static_cast<float>(actions.Uniform(-1.0, 1.0)),
-                         static_cast<float>(actions.Uniform()));
+    const float d =
+        Step(loud, static_cast<float>(actions.Uniform(-1.0, 1.0)),
+             static_cast<float>(actions.Uniform(-1.0, 1.0)), static_cast<float>(actions.Uniform()));
     ASSERT_GE(d, 0.0f);
     ASSERT_LE(d, 1.0f);
     at_zero += (d == 0.0f) ? 1 : 0;
@@ -358,7 +367,8 @@ TEST(ToyRoomTest, ClampsAtZeroAndMax) {
   EXPECT_NO_THROW(loud.spec().CheckSensors(loud.sensors()));
 }
 
-// Tests that a NaN, a wrong size or an out-of-range value throws naming the channel and leaves state and stream unchanged.
+// Tests that a NaN, a wrong size or an out-of-range value throws naming the channel and leaves
+// state and stream unchanged.
 TEST(ToyRoomTest, BadActionThrowsAndKeepsState) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   const float inf = std::numeric_limits<float>::infinity();
@@ -367,11 +377,16 @@ TEST(ToyRoomTest, BadActionThrowsAndKeepsState) {
     std::string names;
   };
   const std::vector<Case> cases = {
-      {{nan, 0.0f, 0.5f}, "left"},      {{0.0f, nan, 0.5f}, "right"},
-      {{0.0f, 0.0f, nan}, "frequency"}, {{1.5f, 0.0f, 0.5f}, "left"},
-      {{0.0f, -1.01f, 0.5f}, "right"},  {{0.0f, 0.0f, 1.1f}, "frequency"},
-      {{0.0f, 0.0f, -0.1f}, "frequency"}, {{inf, 0.0f, 0.5f}, "left"},
-      {{0.0f, 0.0f}, "3 motors"},       {{0.0f, 0.0f, 0.5f, 0.0f}, "3 motors"},
+      {{nan, 0.0f, 0.5f}, "left"},
+      {{0.0f, nan, 0.5f}, "right"},
+      {{0.0f, 0.0f, nan}, "frequency"},
+      {{1.5f, 0.0f, 0.5f}, "left"},
+      {{0.0f, -1.01f, 0.5f}, "right"},
+      {{0.0f, 0.0f, 1.1f}, "frequency"},
+      {{0.0f, 0.0f, -0.1f}, "frequency"},
+      {{inf, 0.0f, 0.5f}, "left"},
+      {{0.0f, 0.0f}, "3 motors"},
+      {{0.0f, 0.0f, 0.5f, 0.0f}, "3 motors"},
       {{}, "3 motors"},
   };
   ToyRoom w, twin;
@@ -439,7 +454,8 @@ TEST(ToyRoomTest, BadParamsNameTheField) {
   EXPECT_NO_THROW(ToyRoom{ok});
 }
 
-// Tests that the default zones put the borders at 1/3 and 2/3, agreeing with the paper's f1, f2, f3.
+// Tests that the default zones put the borders at 1/3 and 2/3, agreeing with the paper's f1, f2,
+// f3.
 TEST(ToyRoomTest, DefaultZonesMatchPaper) {
   const ToyRoom w;
   EXPECT_EQ(w.Zone(0.0), 0);
@@ -454,7 +470,8 @@ TEST(ToyRoomTest, DefaultZonesMatchPaper) {
   EXPECT_EQ(w.Zone(1.0), 2);
 }
 
-// Tests that sweeping unlearnable_share moves both borders to u and u + (1 - u)/2, and the behaviour follows.
+// Tests that sweeping unlearnable_share moves both borders to u and u + (1 - u)/2, and the
+// behaviour follows.
 TEST(ToyRoomTest, UnlearnableShareMovesBorders) {
   for (double u : {0.0, 0.1, 0.5, 0.8}) {
     ToyRoomParams p;
