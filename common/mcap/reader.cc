@@ -4,10 +4,10 @@
 #include <cinttypes>
 #include <cstdio>
 #include <ctime>
-#include <set>
 #include <sstream>
 #include <utility>
 
+#include "common/mcap/check.h"
 #include "common/mcap/compression.h"
 #include "common/mcap/crc32.h"
 
@@ -16,15 +16,10 @@ namespace {
 
 constexpr std::uint64_t kReadAhead = std::uint64_t{1} << 20;
 
-std::string Hex32(std::uint32_t v) {
-  char b[16];
-  std::snprintf(b, sizeof b, "0x%08" PRIx32, v);
-  return b;
-}
-
-std::string At(std::uint8_t opcode, std::uint64_t offset) {
-  return OpcodeName(opcode) + " record at offset " + std::to_string(offset);
-}
+using check::At;
+using check::Contents;
+using check::Hex32;
+using check::RecordRef;
 
 // Buffered random access over a Source: record prefixes and small records
 // come from one read-ahead window.
@@ -182,22 +177,38 @@ class Walker {
     }
   }
 
-  bool NextTopLevel(Event& ev) {
+  // A Stop for a record that does not fit in the file: a cut if the writer
+  // did not finish, damage if the file ends with a Footer.
+  ScanStatus::End CutEnd() const {
+    return finished_ ? ScanStatus::End::kCorrupt : ScanStatus::End::kTruncated;
+  }
+  std::string CutDamage() const {
+    return finished_ ? " (the file ends with a Footer: a length before this point is damaged)" : "";
+  }
+
+  // Stops when no record prefix is left before the end of the file.
+  bool PrefixLeft() {
     const std::uint64_t left = size_ - pos_;
-    const ScanStatus::End cut = finished_ ? ScanStatus::End::kCorrupt : ScanStatus::End::kTruncated;
-    const std::string damaged =
-        finished_ ? " (the file ends with a Footer: a length before this point is damaged)" : "";
     if (left == 0) {
       return Stop(
-          cut, pos_,
+          CutEnd(), pos_,
           "the file ends at offset " + std::to_string(pos_) + " without a Data End record" +
-              (finished_ ? damaged : " (the writer did not finish: killed, or still writing)"));
+              (finished_ ? CutDamage() : " (the writer did not finish: killed, or still writing)"));
     }
     if (left < kRecordPrefixSize) {
-      return Stop(cut, pos_,
+      return Stop(CutEnd(), pos_,
                   "the file ends inside the record prefix at offset " + std::to_string(pos_) +
-                      " (" + std::to_string(left) + " of 9 bytes)" + damaged);
+                      " (" + std::to_string(left) + " of 9 bytes)" + CutDamage());
     }
+    return true;
+  }
+
+  // Reads the next top-level record's prefix and content into `ev` (opcode,
+  // offset, length, content), checks its length against the limit and the
+  // file, feeds the data-section CRC and moves past it.
+  bool TakeRecord(Event& ev) {
+    if (!PrefixLeft()) return false;
+    const std::uint64_t left = size_ - pos_;
     if (check_data_crc_ && pos_ == start_)
       data_crc_.Update(win_.Get(0, start_));  // magic and Header
     const ByteSpan prefix = win_.Get(pos_, kRecordPrefixSize);
@@ -216,10 +227,10 @@ class Walker {
                       " bytes (limit " + std::to_string(opt_.max_record_size) + ")");
     }
     if (len > left - kRecordPrefixSize) {
-      return Stop(cut, at,
+      return Stop(CutEnd(), at,
                   At(opcode, at) + " is cut short: it needs " + std::to_string(len) +
                       " bytes of content, the file has " +
-                      std::to_string(left - kRecordPrefixSize) + damaged);
+                      std::to_string(left - kRecordPrefixSize) + CutDamage());
     }
     ev = Event{};
     ev.opcode = opcode;
@@ -228,70 +239,91 @@ class Walker {
     ev.content = win_.Get(at + kRecordPrefixSize, len);
     if (check_data_crc_ && !is_data_end) data_crc_.Update(ev.content);
     pos_ = at + kRecordPrefixSize + len;
+    return true;
+  }
+
+  bool NextTopLevel(Event& ev) {
+    if (!TakeRecord(ev)) return false;
     try {
-      switch (static_cast<Opcode>(opcode)) {
-        case Opcode::kHeader:
-          return Stop(ScanStatus::End::kCorrupt, at, At(opcode, at) + ": a second Header");
-        case Opcode::kSchema:
-        case Opcode::kChannel:
-        case Opcode::kMessage:
-          return Definition(ev);
-        case Opcode::kChunk:
-          return Chunk(ev);
-        case Opcode::kMessageIndex:
-          ev.kind = Event::Kind::kMessageIndex;
-          return true;
-        case Opcode::kAttachment: {
-          std::uint32_t stored = 0, computed = 0;
-          ParseAttachment(ev.content, &stored, &computed);
-          if (opt_.validate_crcs && stored != 0 && stored != computed) {
-            return Stop(ScanStatus::End::kCorrupt, at,
-                        At(opcode, at) + ": CRC mismatch (stored " + Hex32(stored) + ", computed " +
-                            Hex32(computed) + ")");
-          }
-          ev.kind = Event::Kind::kAttachment;
-          return true;
-        }
-        case Opcode::kMetadata:
-          ParseMetadata(ev.content);
-          ev.kind = Event::Kind::kMetadata;
-          return true;
-        case Opcode::kDataEnd: {
-          const DataEnd de = ParseDataEnd(ev.content);
-          if (check_data_crc_ && de.data_section_crc != 0 &&
-              de.data_section_crc != data_crc_.value()) {
-            // Damage that no record-level check caught (unchunked messages
-            // have no CRC of their own): what was read may include it.
-            return Stop(
-                ScanStatus::End::kCorrupt, at,
-                At(opcode, at) + ": data section CRC mismatch (stored " +
-                    Hex32(de.data_section_crc) + ", computed " + Hex32(data_crc_.value()) +
-                    "): some record before it is damaged, and messages already read may be too");
-          }
-          ev.kind = Event::Kind::kDataEnd;
-          Stop(ScanStatus::End::kComplete, at, "Data End at offset " + std::to_string(at));
-          return true;
-        }
-        case Opcode::kFooter: {
-          ParseFooter(ev.content);
-          if (size_ - pos_ < kMagic.size() ||
-              !std::ranges::equal(win_.Get(pos_, kMagic.size()), kMagic)) {
-            return Stop(ScanStatus::End::kCorrupt, at,
-                        At(opcode, at) + ": no closing magic after it");
-          }
-          ev.content = win_.Get(at + kRecordPrefixSize, len);
-          ev.kind = Event::Kind::kFooter;
-          Stop(ScanStatus::End::kComplete, at,
-               "Footer at offset " + std::to_string(at) + " (no Data End)");
-          return true;
-        }
-        default:
-          ev.kind = Event::Kind::kOther;
-          return true;
-      }
+      return TopLevelRecord(ev);
     } catch (const FormatError& e) {
-      return Stop(ScanStatus::End::kCorrupt, at, At(opcode, at) + ": " + e.what());
+      return Stop(ScanStatus::End::kCorrupt, ev.offset, At(ev.opcode, ev.offset) + ": " + e.what());
     }
+  }
+
+  // Checks a top-level record by its kind and sets ev.kind. Throws
+  // FormatError for a field that does not fit its record.
+  bool TopLevelRecord(Event& ev) {
+    switch (static_cast<Opcode>(ev.opcode)) {
+      case Opcode::kHeader:
+        return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                    At(ev.opcode, ev.offset) + ": a second Header");
+      case Opcode::kSchema:
+      case Opcode::kChannel:
+      case Opcode::kMessage:
+        return Definition(ev);
+      case Opcode::kChunk:
+        return Chunk(ev);
+      case Opcode::kMessageIndex:
+        ev.kind = Event::Kind::kMessageIndex;
+        return true;
+      case Opcode::kAttachment:
+        return AttachmentRecord(ev);
+      case Opcode::kMetadata:
+        ParseMetadata(ev.content);
+        ev.kind = Event::Kind::kMetadata;
+        return true;
+      case Opcode::kDataEnd:
+        return DataEndRecord(ev);
+      case Opcode::kFooter:
+        return FooterRecord(ev);
+      default:
+        ev.kind = Event::Kind::kOther;
+        return true;
+    }
+  }
+
+  bool AttachmentRecord(Event& ev) {
+    std::uint32_t stored = 0, computed = 0;
+    ParseAttachment(ev.content, &stored, &computed);
+    if (opt_.validate_crcs && stored != 0 && stored != computed) {
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  At(ev.opcode, ev.offset) + ": CRC mismatch (stored " + Hex32(stored) +
+                      ", computed " + Hex32(computed) + ")");
+    }
+    ev.kind = Event::Kind::kAttachment;
+    return true;
+  }
+
+  // Data End ends the scan: complete, unless the data-section CRC differs.
+  bool DataEndRecord(Event& ev) {
+    const DataEnd de = ParseDataEnd(ev.content);
+    if (check_data_crc_ && de.data_section_crc != 0 && de.data_section_crc != data_crc_.value()) {
+      // Damage that no record-level check caught (unchunked messages
+      // have no CRC of their own): what was read may include it.
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  At(ev.opcode, ev.offset) + ": data section CRC mismatch (stored " +
+                      Hex32(de.data_section_crc) + ", computed " + Hex32(data_crc_.value()) +
+                      "): some record before it is damaged, and messages already read may be too");
+    }
+    ev.kind = Event::Kind::kDataEnd;
+    Stop(ScanStatus::End::kComplete, ev.offset, "Data End at offset " + std::to_string(ev.offset));
+    return true;
+  }
+
+  // A Footer without Data End also ends the scan, if the closing magic follows.
+  bool FooterRecord(Event& ev) {
+    ParseFooter(ev.content);
+    if (size_ - pos_ < kMagic.size() ||
+        !std::ranges::equal(win_.Get(pos_, kMagic.size()), kMagic)) {
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  At(ev.opcode, ev.offset) + ": no closing magic after it");
+    }
+    ev.content = win_.Get(ev.offset + kRecordPrefixSize, ev.length - kRecordPrefixSize);
+    ev.kind = Event::Kind::kFooter;
+    Stop(ScanStatus::End::kComplete, ev.offset,
+         "Footer at offset " + std::to_string(ev.offset) + " (no Data End)");
+    return true;
   }
 
   // Schema, Channel and Message records, top-level or in a chunk.
@@ -303,52 +335,64 @@ class Walker {
   bool Definition(Event& ev) {
     try {
       switch (static_cast<Opcode>(ev.opcode)) {
-        case Opcode::kSchema: {
-          Schema s = ParseSchema(ev.content);
-          ev.kind = Event::Kind::kSchema;
-          if (s.id == 0) return true;  // invalid; the spec says to ignore it
-          auto [it, fresh] = schemas_.try_emplace(s.id, s);
-          if (!fresh && !(it->second == s)) {
-            return Stop(ScanStatus::End::kCorrupt, ev.offset,
-                        Where(ev) + ": schema " + std::to_string(s.id) + " redefined differently");
-          }
-          ev.schema = &it->second;
-          return true;
-        }
-        case Opcode::kChannel: {
-          Channel c = ParseChannel(ev.content);
-          if (c.schema_id != 0 && !schemas_.contains(c.schema_id)) {
-            return Stop(ScanStatus::End::kCorrupt, ev.offset,
-                        Where(ev) + ": channel " + std::to_string(c.id) + " refers to schema " +
-                            std::to_string(c.schema_id) +
-                            ", which no earlier Schema record defines");
-          }
-          auto [it, fresh] = channels_.try_emplace(c.id, c);
-          if (!fresh && !(it->second == c)) {
-            return Stop(ScanStatus::End::kCorrupt, ev.offset,
-                        Where(ev) + ": channel " + std::to_string(c.id) + " redefined differently");
-          }
-          ev.kind = Event::Kind::kChannel;
-          ev.channel = &it->second;
-          return true;
-        }
-        default: {
-          ev.message = ParseMessage(ev.content);
-          const auto it = channels_.find(ev.message.channel_id);
-          if (it == channels_.end()) {
-            return Stop(ScanStatus::End::kCorrupt, ev.offset,
-                        Where(ev) + ": channel " + std::to_string(ev.message.channel_id) +
-                            " is not defined by any earlier Channel record");
-          }
-          ev.kind = Event::Kind::kMessage;
-          ev.channel = &it->second;
-          if (it->second.schema_id != 0) ev.schema = &schemas_.at(it->second.schema_id);
-          return true;
-        }
+        case Opcode::kSchema:
+          return DefineSchema(ev);
+        case Opcode::kChannel:
+          return DefineChannel(ev);
+        default:
+          return MessageRecord(ev);
       }
     } catch (const FormatError& e) {
       return Stop(ScanStatus::End::kCorrupt, ev.offset, Where(ev) + ": " + e.what());
     }
+  }
+
+  // A schema may be defined again only identically.
+  bool DefineSchema(Event& ev) {
+    Schema s = ParseSchema(ev.content);
+    ev.kind = Event::Kind::kSchema;
+    if (s.id == 0) return true;  // invalid; the spec says to ignore it
+    auto [it, fresh] = schemas_.try_emplace(s.id, s);
+    if (!fresh && !(it->second == s)) {
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  Where(ev) + ": schema " + std::to_string(s.id) + " redefined differently");
+    }
+    ev.schema = &it->second;
+    return true;
+  }
+
+  // A channel's schema must come before it; a channel may be defined again
+  // only identically.
+  bool DefineChannel(Event& ev) {
+    Channel c = ParseChannel(ev.content);
+    if (c.schema_id != 0 && !schemas_.contains(c.schema_id)) {
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  Where(ev) + ": channel " + std::to_string(c.id) + " refers to schema " +
+                      std::to_string(c.schema_id) + ", which no earlier Schema record defines");
+    }
+    auto [it, fresh] = channels_.try_emplace(c.id, c);
+    if (!fresh && !(it->second == c)) {
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  Where(ev) + ": channel " + std::to_string(c.id) + " redefined differently");
+    }
+    ev.kind = Event::Kind::kChannel;
+    ev.channel = &it->second;
+    return true;
+  }
+
+  // A message's channel must come before it.
+  bool MessageRecord(Event& ev) {
+    ev.message = ParseMessage(ev.content);
+    const auto it = channels_.find(ev.message.channel_id);
+    if (it == channels_.end()) {
+      return Stop(ScanStatus::End::kCorrupt, ev.offset,
+                  Where(ev) + ": channel " + std::to_string(ev.message.channel_id) +
+                      " is not defined by any earlier Channel record");
+    }
+    ev.kind = Event::Kind::kMessage;
+    ev.channel = &it->second;
+    if (it->second.schema_id != 0) ev.schema = &schemas_.at(it->second.schema_id);
+    return true;
   }
 
   bool Chunk(Event& ev) {
@@ -416,20 +460,100 @@ class Walker {
   std::map<std::uint16_t, Channel> channels_;
 };
 
-// A record of the summary section, for Check().
-struct RecordRef {
-  std::uint8_t opcode = 0;
-  std::uint64_t offset = 0;
-  std::uint64_t length = 0;
-};
+// The Chunk Index a valid chunk's record implies (message indexes not yet
+// known).
+ChunkIndex ChunkIndexOf(const Event& ev) {
+  ChunkIndex ci;
+  ci.message_start_time = ev.chunk.message_start_time;
+  ci.message_end_time = ev.chunk.message_end_time;
+  ci.chunk_start_offset = ev.offset;
+  ci.chunk_length = ev.length;
+  ci.compression = ev.chunk.compression;
+  ci.compressed_size = ev.chunk.records.size();
+  ci.uncompressed_size = ev.chunk.uncompressed_size;
+  return ci;
+}
 
-struct Contents {
-  std::map<std::uint16_t, Schema> schemas;
-  std::map<std::uint16_t, Channel> channels;
-  std::optional<Statistics> statistics;
-  std::vector<ChunkIndex> chunk_indexes;
-  std::vector<AttachmentIndex> attachment_indexes;
-  std::vector<MetadataIndex> metadata_indexes;
+// The Attachment Index of a valid Attachment record.
+AttachmentIndex AttachmentIndexOf(const Event& ev) {
+  const Attachment a = ParseAttachment(ev.content);
+  return AttachmentIndex{ev.offset,     ev.length, a.log_time,  a.create_time,
+                         a.data.size(), a.name,    a.media_type};
+}
+
+// Builds the Contents and Statistics of a file from the events of a scan,
+// as a summary would give them.
+class ScanIndexer {
+ public:
+  void Add(const Event& ev) {
+    if (ev.in_chunk || ev.kind == Event::Kind::kChunkEnd) {
+      CountDefinition(ev);
+      return;
+    }
+    if (ev.kind != Event::Kind::kMessageIndex) after_chunk_ = false;
+    switch (ev.kind) {
+      case Event::Kind::kMessage:
+      case Event::Kind::kChannel:
+        CountDefinition(ev);
+        break;
+      case Event::Kind::kChunk:
+        ++st_.chunk_count;
+        c_.chunk_indexes.push_back(ChunkIndexOf(ev));
+        after_chunk_ = true;
+        index_start_ = ev.offset + ev.length;
+        break;
+      case Event::Kind::kMessageIndex:
+        AddMessageIndex(ev);
+        break;
+      case Event::Kind::kAttachment:
+        ++st_.attachment_count;
+        c_.attachment_indexes.push_back(AttachmentIndexOf(ev));
+        break;
+      case Event::Kind::kMetadata:
+        ++st_.metadata_count;
+        c_.metadata_indexes.push_back(
+            MetadataIndex{ev.offset, ev.length, ParseMetadata(ev.content).name});
+        break;
+      default:
+        break;
+    }
+  }
+
+  // The contents found, with the walker's schemas and channels; its
+  // statistics are also in `stats`.
+  Contents Finish(const Walker& w, Statistics& stats) {
+    c_.schemas = w.schemas();
+    c_.channels = w.channels();
+    st_.schema_count = static_cast<std::uint16_t>(c_.schemas.size());
+    st_.channel_count = static_cast<std::uint32_t>(c_.channels.size());
+    c_.statistics = st_;
+    stats = st_;
+    return std::move(c_);
+  }
+
+ private:
+  // Messages are counted; every channel has a count, zero included.
+  void CountDefinition(const Event& ev) {
+    if (ev.kind == Event::Kind::kMessage) {
+      st_.CountMessage(ev.message.channel_id, ev.message.log_time);
+    } else if (ev.kind == Event::Kind::kChannel) {
+      st_.channel_message_counts.try_emplace(ev.channel->id, 0);
+    }
+  }
+
+  // A message index right after a chunk (or its other indexes) belongs to it.
+  void AddMessageIndex(const Event& ev) {
+    if (!after_chunk_ || ev.content.size() < 2) return;
+    ChunkIndex& ci = c_.chunk_indexes.back();
+    const auto ch = static_cast<std::uint16_t>(ev.content[0] | ev.content[1] << 8);
+    ci.message_index_offsets[ch] = ev.offset;
+    ci.message_index_length = ev.offset + ev.length - index_start_;
+  }
+
+  Contents c_;
+  Statistics st_;
+  bool after_chunk_ = false;  // message indexes follow the last chunk
+  std::uint64_t index_start_ = 0;
 };
 
 }  // namespace
@@ -475,13 +599,33 @@ struct McapReader::State {
   }
 
   void Open();
-  void ReadSummary();
   std::vector<std::uint8_t> ReadRecord(std::uint64_t offset, std::uint64_t length,
                                        std::uint8_t opcode);
+
+ private:
+  void CutShort(ScanStatus status);
+  bool ReadMagic();
+  void ReadHeader();
+  void ReadSummary();
+  bool ReadFooter(std::array<std::uint8_t, kFileTailSize>& tail);
+  std::string FooterProblem(const Footer& f) const;
+  std::optional<std::vector<std::uint8_t>> ReadSummaryBytes(
+      const Footer& f, const std::array<std::uint8_t, kFileTailSize>& tail);
+  void ParseSummary(const std::vector<std::uint8_t>& bytes, const Footer& f);
+  std::string AddSummaryRecord(std::uint8_t opcode, std::uint64_t at, ByteSpan content,
+                               const Footer& f, Contents& c) const;
 };
 
-void McapReader::State::Open() {
-  size = src->size();
+// The file ends inside its magic or Header: no data section, no summary.
+void McapReader::State::CutShort(ScanStatus status) {
+  data_start = size;
+  open_stop = std::move(status);
+  summary_problem = "the file is cut short";
+}
+
+// Throws McapError for a bad magic; false when the file ends before the
+// magic and a Header record prefix.
+bool McapReader::State::ReadMagic() {
   std::array<std::uint8_t, 8> magic{};
   const std::size_t have = static_cast<std::size_t>(std::min<std::uint64_t>(size, magic.size()));
   src->ReadAt(0, std::span<std::uint8_t>(magic.data(), have));
@@ -496,20 +640,20 @@ void McapReader::State::Open() {
     throw McapError("not an MCAP file: bad magic at offset 0 (" + got + ")");
   }
   if (have < magic.size()) {
-    data_start = size;
-    open_stop = ScanStatus{
-        ScanStatus::End::kTruncated, 0,
-        "the file ends inside the leading magic (" + std::to_string(have) + " of 8 bytes)"};
-    summary_problem = "the file is cut short";
-    return;
+    CutShort({ScanStatus::End::kTruncated, 0,
+              "the file ends inside the leading magic (" + std::to_string(have) + " of 8 bytes)"});
+    return false;
   }
   if (size < magic.size() + kRecordPrefixSize) {
-    data_start = size;
-    open_stop =
-        ScanStatus{ScanStatus::End::kTruncated, 8, "the file ends inside the Header record prefix"};
-    summary_problem = "the file is cut short";
-    return;
+    CutShort({ScanStatus::End::kTruncated, 8, "the file ends inside the Header record prefix"});
+    return false;
   }
+  return true;
+}
+
+// Reads the Header record at offset 8 and sets data_start after it. Throws
+// McapError for a record that is not a valid Header.
+void McapReader::State::ReadHeader() {
   std::array<std::uint8_t, kRecordPrefixSize> prefix{};
   src->ReadAt(8, prefix);
   if (prefix[0] != static_cast<std::uint8_t>(Opcode::kHeader)) {
@@ -523,12 +667,9 @@ void McapReader::State::Open() {
                     std::to_string(len) + " bytes");
   }
   if (len > left) {
-    data_start = size;
-    open_stop =
-        ScanStatus{ScanStatus::End::kTruncated, 8,
-                   "Header record at offset 8 is cut short: it needs " + std::to_string(len) +
-                       " bytes of content, the file has " + std::to_string(left)};
-    summary_problem = "the file is cut short";
+    CutShort({ScanStatus::End::kTruncated, 8,
+              "Header record at offset 8 is cut short: it needs " + std::to_string(len) +
+                  " bytes of content, the file has " + std::to_string(left)});
     return;
   }
   std::vector<std::uint8_t> content(static_cast<std::size_t>(len));
@@ -542,54 +683,76 @@ void McapReader::State::Open() {
   ReadSummary();
 }
 
+void McapReader::State::Open() {
+  size = src->size();
+  if (ReadMagic()) ReadHeader();
+}
+
 void McapReader::State::ReadSummary() {
   if (!opt.use_summary) {
     summary_problem = "the summary is not used (ReaderOptions::use_summary is false)";
   }
-  if (size < data_start + kFileTailSize) {
-    if (summary_problem.empty()) summary_problem = "the file is too short to end with a Footer";
-    return;
-  }
-  const std::uint64_t footer_at = size - kFileTailSize;
   std::array<std::uint8_t, kFileTailSize> tail{};
-  src->ReadAt(footer_at, tail);
-  if (!std::equal(kMagic.begin(), kMagic.end(), tail.end() - kMagic.size())) {
-    if (summary_problem.empty()) {
-      summary_problem =
-          "the file does not end with the closing magic (cut short, or still being written)";
-    }
-    return;
-  }
-  if (tail[0] != static_cast<std::uint8_t>(Opcode::kFooter) ||
-      LoadU64(tail.data() + 1) != kFooterContentSize) {
-    if (summary_problem.empty()) summary_problem = "no Footer record before the closing magic";
-    return;
-  }
-  const Footer f = ParseFooter(ByteSpan(tail).subspan(kRecordPrefixSize, kFooterContentSize));
-  footer = f;
-  finished = true;
-  if (!summary_problem.empty()) return;
+  if (!ReadFooter(tail) || !summary_problem.empty()) return;
+  const Footer f = *footer;
   if (f.summary_start == 0) {
     summary_problem = "the file has no summary section";
     return;
   }
-  if (f.summary_start < data_start || f.summary_start > footer_at) {
-    summary_problem =
-        "Footer.summary_start (" + std::to_string(f.summary_start) + ") is outside the file";
+  summary_problem = FooterProblem(f);
+  if (!summary_problem.empty()) {
     footer.reset();
     return;
+  }
+  const auto bytes = ReadSummaryBytes(f, tail);
+  if (bytes) ParseSummary(*bytes, f);
+}
+
+// Reads the file's last kFileTailSize bytes into `tail`; when they are a
+// Footer and the closing magic, sets `footer` and `finished`. Otherwise
+// says why in summary_problem (unless it already says something).
+bool McapReader::State::ReadFooter(std::array<std::uint8_t, kFileTailSize>& tail) {
+  auto fail = [&](const char* why) {
+    if (summary_problem.empty()) summary_problem = why;
+    return false;
+  };
+  if (size < data_start + kFileTailSize) return fail("the file is too short to end with a Footer");
+  src->ReadAt(size - kFileTailSize, tail);
+  if (!std::equal(kMagic.begin(), kMagic.end(), tail.end() - kMagic.size())) {
+    return fail("the file does not end with the closing magic (cut short, or still being written)");
+  }
+  if (tail[0] != static_cast<std::uint8_t>(Opcode::kFooter) ||
+      LoadU64(tail.data() + 1) != kFooterContentSize) {
+    return fail("no Footer record before the closing magic");
+  }
+  footer = ParseFooter(ByteSpan(tail).subspan(kRecordPrefixSize, kFooterContentSize));
+  finished = true;
+  return true;
+}
+
+// Why the Footer's offsets cannot be right ("" when they can).
+std::string McapReader::State::FooterProblem(const Footer& f) const {
+  const std::uint64_t footer_at = size - kFileTailSize;
+  if (f.summary_start < data_start || f.summary_start > footer_at) {
+    return "Footer.summary_start (" + std::to_string(f.summary_start) + ") is outside the file";
   }
   if (f.summary_offset_start != 0 &&
       (f.summary_offset_start < f.summary_start || f.summary_offset_start > footer_at)) {
-    summary_problem = "Footer.summary_offset_start (" + std::to_string(f.summary_offset_start) +
-                      ") is outside the summary";
-    footer.reset();
-    return;
+    return "Footer.summary_offset_start (" + std::to_string(f.summary_offset_start) +
+           ") is outside the summary";
   }
+  return "";
+}
+
+// The summary section's bytes, within the size limit and with its CRC
+// checked; nullopt (and summary_problem) otherwise.
+std::optional<std::vector<std::uint8_t>> McapReader::State::ReadSummaryBytes(
+    const Footer& f, const std::array<std::uint8_t, kFileTailSize>& tail) {
+  const std::uint64_t footer_at = size - kFileTailSize;
   if (footer_at - f.summary_start > opt.max_summary_size) {
     summary_problem = "the summary section (" + std::to_string(footer_at - f.summary_start) +
                       " bytes) is over the limit of " + std::to_string(opt.max_summary_size);
-    return;
+    return std::nullopt;
   }
   std::vector<std::uint8_t> bytes(static_cast<std::size_t>(footer_at - f.summary_start));
   src->ReadAt(f.summary_start, bytes);
@@ -600,15 +763,21 @@ void McapReader::State::ReadSummary() {
     if (crc.value() != f.summary_crc) {
       summary_problem = "summary CRC mismatch (stored " + Hex32(f.summary_crc) + ", computed " +
                         Hex32(crc.value()) + ")";
-      return;
+      return std::nullopt;
     }
   }
+  return bytes;
+}
+
+// Parses the summary section record by record; uses it (has_summary) only
+// if every record is valid and in its place, else says why.
+void McapReader::State::ParseSummary(const std::vector<std::uint8_t>& bytes, const Footer& f) {
+  const std::uint64_t footer_at = size - kFileTailSize;
   const std::uint64_t offsets_at = f.summary_offset_start != 0 ? f.summary_offset_start : footer_at;
   Contents c;
   std::vector<RecordRef> refs;
   std::vector<SummaryOffset> offsets;
-  std::size_t pos = 0;
-  while (pos < bytes.size()) {
+  for (std::size_t pos = 0; pos < bytes.size();) {
     const std::uint64_t at = f.summary_start + pos;
     const std::size_t left = bytes.size() - pos;
     if (left < kRecordPrefixSize) {
@@ -625,63 +794,68 @@ void McapReader::State::ReadSummary() {
         ByteSpan(bytes).subspan(pos + kRecordPrefixSize, static_cast<std::size_t>(len));
     refs.push_back(RecordRef{opcode, at, kRecordPrefixSize + len});
     pos += static_cast<std::size_t>(kRecordPrefixSize + len);
-    const bool in_offsets = at >= offsets_at;
     try {
-      if (in_offsets) {
-        if (opcode != static_cast<std::uint8_t>(Opcode::kSummaryOffset)) {
-          summary_problem = At(opcode, at) + " in the Summary Offset section";
-          return;
-        }
+      if (at < offsets_at) {
+        summary_problem = AddSummaryRecord(opcode, at, content, f, c);
+      } else if (opcode != static_cast<std::uint8_t>(Opcode::kSummaryOffset)) {
+        summary_problem = At(opcode, at) + " in the Summary Offset section";
+      } else {
         offsets.push_back(ParseSummaryOffset(content));
-        continue;
-      }
-      switch (static_cast<Opcode>(opcode)) {
-        case Opcode::kSchema: {
-          Schema s = ParseSchema(content);
-          if (s.id != 0) c.schemas.insert_or_assign(s.id, std::move(s));
-          break;
-        }
-        case Opcode::kChannel: {
-          Channel ch = ParseChannel(content);
-          c.channels.insert_or_assign(ch.id, std::move(ch));
-          break;
-        }
-        case Opcode::kStatistics:
-          c.statistics = ParseStatistics(content);
-          break;
-        case Opcode::kChunkIndex: {
-          ChunkIndex ci = ParseChunkIndex(content);
-          if (ci.chunk_start_offset < data_start || ci.chunk_length > f.summary_start ||
-              ci.chunk_start_offset > f.summary_start - ci.chunk_length) {
-            summary_problem = At(opcode, at) + " points outside the data section";
-            return;
-          }
-          c.chunk_indexes.push_back(std::move(ci));
-          break;
-        }
-        case Opcode::kAttachmentIndex:
-          c.attachment_indexes.push_back(ParseAttachmentIndex(content));
-          break;
-        case Opcode::kMetadataIndex:
-          c.metadata_indexes.push_back(ParseMetadataIndex(content));
-          break;
-        default:
-          if (opcode == 0 || opcode == static_cast<std::uint8_t>(Opcode::kFooter) ||
-              opcode == static_cast<std::uint8_t>(Opcode::kHeader)) {
-            summary_problem = At(opcode, at) + " in the summary";
-            return;
-          }
-          break;  // other records are allowed and ignored
       }
     } catch (const FormatError& e) {
       summary_problem = "corrupt " + At(opcode, at) + " in the summary: " + e.what();
-      return;
     }
+    if (!summary_problem.empty()) return;
   }
   has_summary = true;
   summary = std::move(c);
   summary_records = std::move(refs);
   summary_offsets = std::move(offsets);
+}
+
+// Adds one record before the Summary Offset section to `c`: a schema,
+// channel, the statistics, or an index (a chunk index must point inside the
+// data section). Returns why the record is wrong ("" if it is not); throws
+// FormatError for a field that does not fit.
+std::string McapReader::State::AddSummaryRecord(std::uint8_t opcode, std::uint64_t at,
+                                                ByteSpan content, const Footer& f,
+                                                Contents& c) const {
+  switch (static_cast<Opcode>(opcode)) {
+    case Opcode::kSchema: {
+      Schema sc = ParseSchema(content);
+      if (sc.id != 0) c.schemas.insert_or_assign(sc.id, std::move(sc));
+      return "";
+    }
+    case Opcode::kChannel: {
+      Channel ch = ParseChannel(content);
+      c.channels.insert_or_assign(ch.id, std::move(ch));
+      return "";
+    }
+    case Opcode::kStatistics:
+      c.statistics = ParseStatistics(content);
+      return "";
+    case Opcode::kChunkIndex: {
+      ChunkIndex ci = ParseChunkIndex(content);
+      if (ci.chunk_start_offset < data_start || ci.chunk_length > f.summary_start ||
+          ci.chunk_start_offset > f.summary_start - ci.chunk_length) {
+        return At(opcode, at) + " points outside the data section";
+      }
+      c.chunk_indexes.push_back(std::move(ci));
+      return "";
+    }
+    case Opcode::kAttachmentIndex:
+      c.attachment_indexes.push_back(ParseAttachmentIndex(content));
+      return "";
+    case Opcode::kMetadataIndex:
+      c.metadata_indexes.push_back(ParseMetadataIndex(content));
+      return "";
+    default:
+      if (opcode == 0 || opcode == static_cast<std::uint8_t>(Opcode::kFooter) ||
+          opcode == static_cast<std::uint8_t>(Opcode::kHeader)) {
+        return At(opcode, at) + " in the summary";
+      }
+      return "";  // other records are allowed and ignored
+  }
 }
 
 std::vector<std::uint8_t> McapReader::State::ReadRecord(std::uint64_t offset, std::uint64_t length,
@@ -734,74 +908,9 @@ void McapReader::EnsureScanned() {
   s.scanned = true;
   Walker w = s.MakeWalker();
   Event ev;
-  Contents& c = s.scanned_contents;
-  Statistics st;
-  bool after_chunk = false;  // message indexes follow the last chunk
-  std::uint64_t index_start = 0;
-  while (w.Next(ev)) {
-    if (ev.in_chunk || ev.kind == Event::Kind::kChunkEnd) {
-      if (ev.kind == Event::Kind::kMessage) {
-        st.CountMessage(ev.message.channel_id, ev.message.log_time);
-      } else if (ev.kind == Event::Kind::kChannel) {
-        st.channel_message_counts.try_emplace(ev.channel->id, 0);
-      }
-      continue;
-    }
-    if (ev.kind != Event::Kind::kMessageIndex) after_chunk = false;
-    switch (ev.kind) {
-      case Event::Kind::kMessage: {
-        st.CountMessage(ev.message.channel_id, ev.message.log_time);
-        break;
-      }
-      case Event::Kind::kChannel:
-        st.channel_message_counts.try_emplace(ev.channel->id, 0);
-        break;
-      case Event::Kind::kChunk: {
-        ++st.chunk_count;
-        ChunkIndex ci;
-        ci.message_start_time = ev.chunk.message_start_time;
-        ci.message_end_time = ev.chunk.message_end_time;
-        ci.chunk_start_offset = ev.offset;
-        ci.chunk_length = ev.length;
-        ci.compression = ev.chunk.compression;
-        ci.compressed_size = ev.chunk.records.size();
-        ci.uncompressed_size = ev.chunk.uncompressed_size;
-        c.chunk_indexes.push_back(std::move(ci));
-        after_chunk = true;
-        index_start = ev.offset + ev.length;
-        break;
-      }
-      case Event::Kind::kMessageIndex:
-        if (after_chunk && ev.content.size() >= 2) {
-          ChunkIndex& ci = c.chunk_indexes.back();
-          const auto ch = static_cast<std::uint16_t>(ev.content[0] | ev.content[1] << 8);
-          ci.message_index_offsets[ch] = ev.offset;
-          ci.message_index_length = ev.offset + ev.length - index_start;
-        }
-        break;
-      case Event::Kind::kAttachment: {
-        const Attachment a = ParseAttachment(ev.content);
-        ++st.attachment_count;
-        c.attachment_indexes.push_back(AttachmentIndex{
-            ev.offset, ev.length, a.log_time, a.create_time, a.data.size(), a.name, a.media_type});
-        break;
-      }
-      case Event::Kind::kMetadata: {
-        const Metadata m = ParseMetadata(ev.content);
-        ++st.metadata_count;
-        c.metadata_indexes.push_back(MetadataIndex{ev.offset, ev.length, m.name});
-        break;
-      }
-      default:
-        break;
-    }
-  }
-  c.schemas = w.schemas();
-  c.channels = w.channels();
-  st.schema_count = static_cast<std::uint16_t>(c.schemas.size());
-  st.channel_count = static_cast<std::uint32_t>(c.channels.size());
-  c.statistics = st;
-  s.scanned_stats = st;
+  ScanIndexer indexer;
+  while (w.Next(ev)) indexer.Add(ev);
+  s.scanned_contents = indexer.Finish(w, s.scanned_stats);
   s.scan = w.status();
 }
 
@@ -976,21 +1085,24 @@ std::string FormatTimestamp(Timestamp t) {
   return b;
 }
 
-std::string FormatInfo(const FileInfo& fi) {
-  std::ostringstream o;
-  auto bytes = [](std::uint64_t n) {
-    char b[64];
-    if (n >= (1u << 20)) {
-      std::snprintf(b, sizeof b, "%.2f MiB", static_cast<double>(n) / (1024.0 * 1024.0));
-    } else if (n >= 1024) {
-      std::snprintf(b, sizeof b, "%.2f KiB", static_cast<double>(n) / 1024.0);
-    } else {
-      std::snprintf(b, sizeof b, "%llu B", static_cast<unsigned long long>(n));
-    }
-    return std::string(b);
-  };
-  const Statistics& st = fi.statistics;
-  o << "size:        " << bytes(fi.file_size) << " (" << fi.file_size << " bytes)\n";
+namespace {
+
+// "512 B", "1.50 KiB", "2.00 MiB".
+std::string FormatBytes(std::uint64_t n) {
+  char b[64];
+  if (n >= (1u << 20)) {
+    std::snprintf(b, sizeof b, "%.2f MiB", static_cast<double>(n) / (1024.0 * 1024.0));
+  } else if (n >= 1024) {
+    std::snprintf(b, sizeof b, "%.2f KiB", static_cast<double>(n) / 1024.0);
+  } else {
+    std::snprintf(b, sizeof b, "%llu B", static_cast<unsigned long long>(n));
+  }
+  return b;
+}
+
+// Size, library, profile, and where the index came from.
+void FormatOrigin(std::ostringstream& o, const FileInfo& fi) {
+  o << "size:        " << FormatBytes(fi.file_size) << " (" << fi.file_size << " bytes)\n";
   o << "library:     " << fi.header.library << "\n";
   o << "profile:     " << (fi.header.profile.empty() ? "(none)" : fi.header.profile) << "\n";
   if (fi.from_summary) {
@@ -999,17 +1111,24 @@ std::string FormatInfo(const FileInfo& fi) {
     o << "index:       none (" << fi.summary_problem << "); recovered by a scan\n";
     o << "data:        " << fi.scan.ToString() << "\n";
   }
+}
+
+// The message count and, when there are messages, their time span.
+void FormatMessages(std::ostringstream& o, const Statistics& st) {
   o << "messages:    " << st.message_count << "\n";
-  if (st.message_count > 0) {
-    char d[64];
-    const Timestamp span = st.message_end_time - st.message_start_time;
-    std::snprintf(d, sizeof d, "%llu.%09llu s", static_cast<unsigned long long>(span / 1000000000u),
-                  static_cast<unsigned long long>(span % 1000000000u));
-    o << "start:       " << FormatTimestamp(st.message_start_time) << "\n";
-    o << "end:         " << FormatTimestamp(st.message_end_time) << "\n";
-    o << "duration:    " << d << "\n";
-  }
-  o << "chunks:      " << st.chunk_count;
+  if (st.message_count == 0) return;
+  char d[64];
+  const Timestamp span = st.message_end_time - st.message_start_time;
+  std::snprintf(d, sizeof d, "%llu.%09llu s", static_cast<unsigned long long>(span / 1000000000u),
+                static_cast<unsigned long long>(span % 1000000000u));
+  o << "start:       " << FormatTimestamp(st.message_start_time) << "\n";
+  o << "end:         " << FormatTimestamp(st.message_end_time) << "\n";
+  o << "duration:    " << d << "\n";
+}
+
+// The chunk count, per compression, and the compression ratio.
+void FormatChunks(std::ostringstream& o, const FileInfo& fi) {
+  o << "chunks:      " << fi.statistics.chunk_count;
   if (!fi.chunks_by_compression.empty()) {
     o << " (";
     bool first = true;
@@ -1023,11 +1142,15 @@ std::string FormatInfo(const FileInfo& fi) {
       std::snprintf(r, sizeof r, "%.1f %%",
                     100.0 * static_cast<double>(fi.compressed_bytes) /
                         static_cast<double>(fi.uncompressed_bytes));
-      o << ", " << bytes(fi.compressed_bytes) << " of " << bytes(fi.uncompressed_bytes) << " (" << r
-        << ")";
+      o << ", " << FormatBytes(fi.compressed_bytes) << " of " << FormatBytes(fi.uncompressed_bytes)
+        << " (" << r << ")";
     }
   }
   o << "\n";
+}
+
+// One line per channel, then its metadata.
+void FormatTopics(std::ostringstream& o, const FileInfo& fi) {
   o << "channels:    " << fi.topics.size() << "\n";
   for (const TopicInfo& t : fi.topics) {
     o << "  " << t.channel_id << "  " << t.topic << "  " << t.message_count << " msgs  "
@@ -1035,10 +1158,14 @@ std::string FormatInfo(const FileInfo& fi) {
       << t.message_encoding << "]\n";
     for (const auto& [k, v] : t.metadata) o << "      " << k << ": " << v << "\n";
   }
+}
+
+// Attachments and Metadata records, when there are any.
+void FormatAttachmentsAndMetadata(std::ostringstream& o, const FileInfo& fi) {
   if (!fi.attachments.empty()) {
     o << "attachments: " << fi.attachments.size() << "\n";
     for (const AttachmentIndex& a : fi.attachments) {
-      o << "  " << a.name << "  " << a.media_type << "  " << bytes(a.data_size) << "\n";
+      o << "  " << a.name << "  " << a.media_type << "  " << FormatBytes(a.data_size) << "\n";
     }
   }
   if (!fi.metadata.empty()) {
@@ -1048,244 +1175,168 @@ std::string FormatInfo(const FileInfo& fi) {
       for (const auto& [k, v] : m.metadata) o << "      " << k << ": " << v << "\n";
     }
   }
+}
+
+}  // namespace
+
+std::string FormatInfo(const FileInfo& fi) {
+  std::ostringstream o;
+  FormatOrigin(o, fi);
+  FormatMessages(o, fi.statistics);
+  FormatChunks(o, fi);
+  FormatTopics(o, fi);
+  FormatAttachmentsAndMetadata(o, fi);
   return o.str();
 }
 
 // ---- deep check
 
-std::vector<std::string> McapReader::Check() {
-  State& s = *s_;
-  std::vector<std::string> problems;
-  auto problem = [&](std::string p) { problems.push_back(std::move(p)); };
-  if (s.open_stop) {
-    problem(s.open_stop->ToString());
-    return problems;
+namespace {
+
+// Follows a scan of the data section for Check(): counts what a Statistics
+// record should say, rebuilds the chunk, attachment and metadata indexes,
+// checks each chunk against its message indexes, and notes every record
+// out of its place.
+class DataSectionAudit {
+ public:
+  explicit DataSectionAudit(check::Problems& problems) : problems_(problems) {}
+
+  void Add(const Event& ev) {
+    if (ev.kind == Event::Kind::kMessage) {
+      AddMessage(ev);
+    } else if (ev.kind == Event::Kind::kChannel) {
+      st_.channel_message_counts.try_emplace(ev.channel->id, 0);
+    } else if (ev.in_chunk || ev.kind == Event::Kind::kSchema ||
+               ev.kind == Event::Kind::kChunkEnd) {
+      // Nothing to count.
+    } else if (ev.kind == Event::Kind::kMessageIndex && open_) {
+      AddMessageIndex(ev);
+    } else {
+      FinishChunk();
+      AddTopLevel(ev);
+    }
   }
 
-  Walker w = s.MakeWalker();
-  Event ev;
-  Statistics st;
-  std::vector<ChunkIndex> chunks;  // as found in the data section
-  std::vector<AttachmentIndex> attachments;
-  std::vector<MetadataIndex> metadata;
-  std::optional<std::uint64_t> data_end_at;
-  std::optional<DataEnd> data_end;
+  // What the data section holds (statistics set), once the scan has ended;
+  // a scan that did not reach Data End is a problem.
+  Contents Finish(const Walker& w) {
+    FinishChunk();
+    if (!w.status().complete()) problems_.push_back("data section: " + w.status().ToString());
+    found_.schemas = w.schemas();
+    found_.channels = w.channels();
+    st_.schema_count = static_cast<std::uint16_t>(found_.schemas.size());
+    st_.channel_count = static_cast<std::uint32_t>(found_.channels.size());
+    found_.statistics = st_;
+    return std::move(found_);
+  }
 
-  // The chunk being checked: its messages, then the message indexes after it.
-  struct OpenChunk {
-    ChunkIndex ci;
-    std::map<std::uint16_t, std::vector<std::pair<Timestamp, std::uint64_t>>> messages;
-    std::map<std::uint16_t, MessageIndex> indexes;
-    std::uint64_t index_end = 0;
-  };
-  std::optional<OpenChunk> open;
-  auto finish_chunk = [&] {
-    if (!open) return;
-    OpenChunk& oc = *open;
-    const std::string where = "Chunk at offset " + std::to_string(oc.ci.chunk_start_offset);
-    Timestamp lo = 0, hi = 0;
-    bool any = false;
-    for (const auto& [ch, list] : oc.messages) {
-      for (const auto& [t, off] : list) {
-        lo = any ? std::min(lo, t) : t;
-        hi = any ? std::max(hi, t) : t;
-        any = true;
-      }
-    }
-    if (oc.ci.message_start_time != lo || oc.ci.message_end_time != hi) {
-      problem(where + ": message_start_time/end_time " + std::to_string(oc.ci.message_start_time) +
-              "/" + std::to_string(oc.ci.message_end_time) + " but its messages span " +
-              std::to_string(lo) + "/" + std::to_string(hi));
-    }
-    for (auto& [ch, list] : oc.messages) {
-      const auto it = oc.indexes.find(ch);
-      if (it == oc.indexes.end()) {
-        problem(where + ": no Message Index for channel " + std::to_string(ch));
-        continue;
-      }
-      auto a = list;
-      auto b = it->second.records;
-      std::sort(a.begin(), a.end());
-      std::sort(b.begin(), b.end());
-      if (a != b)
-        problem(where + ": the Message Index of channel " + std::to_string(ch) +
-                " does not match its messages");
-    }
-    for (const auto& [ch, mi] : oc.indexes) {
-      if (!oc.messages.contains(ch)) {
-        problem(where + ": Message Index for channel " + std::to_string(ch) +
-                ", which has no message in it");
-      }
-    }
-    oc.ci.message_index_length =
-        oc.index_end == 0 ? 0 : oc.index_end - (oc.ci.chunk_start_offset + oc.ci.chunk_length);
-    chunks.push_back(oc.ci);
-    open.reset();
-  };
+  // The Data End record's offset and CRC, when the scan met one.
+  const std::optional<std::uint64_t>& data_end_at() const { return data_end_at_; }
+  std::uint32_t data_section_crc() const { return data_section_crc_; }
 
-  while (w.Next(ev)) {
-    if (ev.kind == Event::Kind::kMessage) {
-      const Timestamp t = ev.message.log_time;
-      st.CountMessage(ev.message.channel_id, t);
-      if (ev.in_chunk && open)
-        open->messages[ev.message.channel_id].emplace_back(t, ev.inner_offset);
-      continue;
-    }
-    if (ev.kind == Event::Kind::kChannel) {
-      st.channel_message_counts.try_emplace(ev.channel->id, 0);
-      continue;
-    }
-    if (ev.in_chunk || ev.kind == Event::Kind::kSchema || ev.kind == Event::Kind::kChunkEnd)
-      continue;
-    if (ev.kind == Event::Kind::kMessageIndex && open) {
-      try {
-        MessageIndex mi = ParseMessageIndex(ev.content);
-        if (open->indexes.contains(mi.channel_id)) {
-          problem(At(ev.opcode, ev.offset) + ": a second Message Index for channel " +
-                  std::to_string(mi.channel_id));
-        }
-        open->ci.message_index_offsets[mi.channel_id] = ev.offset;
-        open->index_end = ev.offset + ev.length;
-        open->indexes[mi.channel_id] = std::move(mi);
-      } catch (const FormatError& e) {
-        problem(At(ev.opcode, ev.offset) + ": " + e.what());
+ private:
+  void AddMessage(const Event& ev) {
+    const Timestamp t = ev.message.log_time;
+    st_.CountMessage(ev.message.channel_id, t);
+    if (ev.in_chunk && open_)
+      open_->messages[ev.message.channel_id].emplace_back(t, ev.inner_offset);
+  }
+
+  // One Message Index per channel after a chunk.
+  void AddMessageIndex(const Event& ev) {
+    try {
+      MessageIndex mi = ParseMessageIndex(ev.content);
+      if (open_->indexes.contains(mi.channel_id)) {
+        problems_.push_back(At(ev.opcode, ev.offset) + ": a second Message Index for channel " +
+                            std::to_string(mi.channel_id));
       }
-      continue;
+      open_->index.message_index_offsets[mi.channel_id] = ev.offset;
+      open_->index_end = ev.offset + ev.length;
+      open_->indexes[mi.channel_id] = std::move(mi);
+    } catch (const FormatError& e) {
+      problems_.push_back(At(ev.opcode, ev.offset) + ": " + e.what());
     }
-    finish_chunk();
+  }
+
+  // A top-level record after the chunk and its message indexes, if any.
+  void AddTopLevel(const Event& ev) {
     switch (ev.kind) {
-      case Event::Kind::kChunk: {
-        ++st.chunk_count;
-        open.emplace();
-        open->ci.message_start_time = ev.chunk.message_start_time;
-        open->ci.message_end_time = ev.chunk.message_end_time;
-        open->ci.chunk_start_offset = ev.offset;
-        open->ci.chunk_length = ev.length;
-        open->ci.compression = ev.chunk.compression;
-        open->ci.compressed_size = ev.chunk.records.size();
-        open->ci.uncompressed_size = ev.chunk.uncompressed_size;
+      case Event::Kind::kChunk:
+        ++st_.chunk_count;
+        open_.emplace();
+        open_->index = ChunkIndexOf(ev);
         break;
-      }
       case Event::Kind::kMessageIndex:
-        problem(At(ev.opcode, ev.offset) + ": not right after a chunk");
+        problems_.push_back(At(ev.opcode, ev.offset) + ": not right after a chunk");
         break;
-      case Event::Kind::kAttachment: {
-        const Attachment a = ParseAttachment(ev.content);
-        ++st.attachment_count;
-        attachments.push_back(AttachmentIndex{ev.offset, ev.length, a.log_time, a.create_time,
-                                              a.data.size(), a.name, a.media_type});
+      case Event::Kind::kAttachment:
+        ++st_.attachment_count;
+        found_.attachment_indexes.push_back(AttachmentIndexOf(ev));
         break;
-      }
-      case Event::Kind::kMetadata: {
-        ++st.metadata_count;
-        metadata.push_back(MetadataIndex{ev.offset, ev.length, ParseMetadata(ev.content).name});
+      case Event::Kind::kMetadata:
+        ++st_.metadata_count;
+        found_.metadata_indexes.push_back(
+            MetadataIndex{ev.offset, ev.length, ParseMetadata(ev.content).name});
         break;
-      }
       case Event::Kind::kDataEnd:
-        data_end_at = ev.offset;
-        data_end = ParseDataEnd(ev.content);
+        data_end_at_ = ev.offset;
+        data_section_crc_ = ParseDataEnd(ev.content).data_section_crc;
         break;
       case Event::Kind::kFooter:
-        problem("no Data End record before the Footer");
+        problems_.push_back("no Data End record before the Footer");
         break;
       default:
-        problem(At(ev.opcode, ev.offset) + ": not expected in the data section");
+        problems_.push_back(At(ev.opcode, ev.offset) + ": not expected in the data section");
         break;
     }
   }
-  finish_chunk();
-  if (!w.status().complete()) problem("data section: " + w.status().ToString());
-  st.schema_count = static_cast<std::uint16_t>(w.schemas().size());
-  st.channel_count = static_cast<std::uint32_t>(w.channels().size());
 
-  if (data_end_at && data_end && data_end->data_section_crc != 0) {
-    Crc32 crc;
-    std::vector<std::uint8_t> block(static_cast<std::size_t>(std::min(kReadAhead, *data_end_at)));
-    for (std::uint64_t at = 0; at < *data_end_at;) {
-      const std::uint64_t n = std::min<std::uint64_t>(block.size(), *data_end_at - at);
-      s.src->ReadAt(at, std::span<std::uint8_t>(block.data(), static_cast<std::size_t>(n)));
-      crc.Update(ByteSpan(block.data(), static_cast<std::size_t>(n)));
-      at += n;
-    }
-    if (crc.value() != data_end->data_section_crc) {
-      problem("data section CRC mismatch (Data End says " + Hex32(data_end->data_section_crc) +
-              ", computed " + Hex32(crc.value()) + ")");
-    }
+  void FinishChunk() {
+    if (!open_) return;
+    found_.chunk_indexes.push_back(check::CheckChunk(*open_, problems_));
+    open_.reset();
   }
 
+  check::Problems& problems_;
+  Statistics st_;
+  Contents found_;
+  std::optional<check::ChunkFound> open_;  // the chunk whose message indexes may follow
+  std::optional<std::uint64_t> data_end_at_;
+  std::uint32_t data_section_crc_ = 0;
+};
+
+}  // namespace
+
+std::vector<std::string> McapReader::Check() {
+  State& s = *s_;
+  check::Problems problems;
+  if (s.open_stop) {
+    problems.push_back(s.open_stop->ToString());
+    return problems;
+  }
+  Walker w = s.MakeWalker();
+  Event ev;
+  DataSectionAudit audit(problems);
+  while (w.Next(ev)) audit.Add(ev);
+  const Contents data = audit.Finish(w);
+  if (audit.data_end_at()) {
+    check::CheckDataSectionCrc(*s.src, *audit.data_end_at(), audit.data_section_crc(), problems);
+  }
   if (!s.footer) {
-    problem("no valid Footer and closing magic: " + s.summary_problem);
+    problems.push_back("no valid Footer and closing magic: " + s.summary_problem);
     return problems;
   }
   if (s.footer->summary_start == 0) return problems;
   if (!s.has_summary) {
-    problem("summary: " + s.summary_problem);
+    problems.push_back("summary: " + s.summary_problem);
     return problems;
   }
-  if (data_end_at && *data_end_at + kRecordPrefixSize + 4 != s.footer->summary_start) {
-    problem("the summary does not start right after the Data End record");
+  if (audit.data_end_at() &&
+      *audit.data_end_at() + kRecordPrefixSize + 4 != s.footer->summary_start) {
+    problems.push_back("the summary does not start right after the Data End record");
   }
-
-  const Contents& sum = s.summary;
-  if (!sum.statistics) {
-    problem("the summary has no Statistics record");
-  } else if (!(*sum.statistics == st)) {
-    const Statistics& a = *sum.statistics;
-    std::ostringstream d;
-    d << "summary statistics differ from the data: messages " << a.message_count << " vs "
-      << st.message_count << ", schemas " << a.schema_count << " vs " << st.schema_count
-      << ", channels " << a.channel_count << " vs " << st.channel_count << ", attachments "
-      << a.attachment_count << " vs " << st.attachment_count << ", metadata " << a.metadata_count
-      << " vs " << st.metadata_count << ", chunks " << a.chunk_count << " vs " << st.chunk_count
-      << ", times " << a.message_start_time << "-" << a.message_end_time << " vs "
-      << st.message_start_time << "-" << st.message_end_time << ", per-channel counts "
-      << (a.channel_message_counts == st.channel_message_counts ? "equal" : "differ");
-    problem(d.str());
-  }
-  if (sum.schemas != w.schemas()) problem("summary schemas differ from the data section's");
-  if (sum.channels != w.channels()) problem("summary channels differ from the data section's");
-  if (sum.chunk_indexes.size() != chunks.size()) {
-    problem("summary has " + std::to_string(sum.chunk_indexes.size()) + " chunk indexes for " +
-            std::to_string(chunks.size()) + " chunks");
-  } else {
-    for (std::size_t i = 0; i < chunks.size(); ++i) {
-      if (!(sum.chunk_indexes[i] == chunks[i])) {
-        problem("Chunk Index " + std::to_string(i) + " does not match the chunk at offset " +
-                std::to_string(chunks[i].chunk_start_offset));
-      }
-    }
-  }
-  if (sum.attachment_indexes != attachments)
-    problem("attachment indexes do not match the attachments");
-  if (sum.metadata_indexes != metadata)
-    problem("metadata indexes do not match the metadata records");
-
-  // Records grouped by opcode, and Summary Offsets that cover each group.
-  std::set<std::uint8_t> seen;
-  std::uint8_t last = 0;
-  std::map<std::uint8_t, std::pair<std::uint64_t, std::uint64_t>> groups;  // opcode -> [start, end)
-  for (const RecordRef& r : s.summary_records) {
-    if (r.opcode == static_cast<std::uint8_t>(Opcode::kSummaryOffset)) continue;
-    if (r.opcode != last && seen.contains(r.opcode)) {
-      problem(At(r.opcode, r.offset) + ": summary records are not grouped by opcode");
-    }
-    seen.insert(r.opcode);
-    last = r.opcode;
-    auto [it, fresh] = groups.try_emplace(r.opcode, r.offset, r.offset + r.length);
-    if (!fresh) it->second.second = r.offset + r.length;
-  }
-  if (s.summary_offsets.size() != groups.size()) {
-    problem("summary has " + std::to_string(groups.size()) + " groups but " +
-            std::to_string(s.summary_offsets.size()) + " Summary Offset records");
-  }
-  for (const SummaryOffset& so : s.summary_offsets) {
-    const auto it = groups.find(so.group_opcode);
-    if (it == groups.end() || it->second.first != so.group_start ||
-        it->second.second - it->second.first != so.group_length) {
-      problem("the Summary Offset for " + OpcodeName(so.group_opcode) +
-              " does not match its group");
-    }
-  }
+  check::CheckSummaryContents(s.summary, data, problems);
+  check::CheckSummaryGroups(s.summary_records, s.summary_offsets, problems);
   return problems;
 }
 

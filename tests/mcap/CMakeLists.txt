@@ -1,6 +1,7 @@
 # MCAP library tests (docs/mcap.md).
 iac_test(mcap_test
-  SOURCES records_test.cc roundtrip_test.cc recovery_test.cc corrupt_test.cc
+  SOURCES records_test.cc roundtrip_test.cc recovery_test.cc corrupt_test.cc check_test.cc
+          summary_test.cc
   LIBS iac_mcap)
 
 # Cross-check with the independent reader @mcap/core from npm: installed into
