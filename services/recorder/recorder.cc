@@ -43,6 +43,25 @@ bool Matches(const std::vector<std::string>& patterns, const std::string& name) 
 // The sequence every writer of a topic follows (docs/mcap.md, "Missed samples").
 enum class SeqRule { kNone, kStep, kHeartbeat, kStepGroups, kDdsperf };
 
+namespace {
+SeqRule SeqRuleOf(dds::TopicId id) {
+  switch (id) {
+    case dds::TopicId::kSensorState:
+    case dds::TopicId::kMotorCommand:
+    case dds::TopicId::kTransition:
+    case dds::TopicId::kPredictionError:
+      return SeqRule::kStep;
+    case dds::TopicId::kRegionStats:
+    case dds::TopicId::kLearningProgress:
+      return SeqRule::kStepGroups;
+    case dds::TopicId::kServiceStatus:
+      return SeqRule::kHeartbeat;
+    default:
+      return SeqRule::kNone;
+  }
+}
+}  // namespace
+
 struct Recorder::Topic {
   dds::RawTopic raw;
   std::string idl;
@@ -60,67 +79,31 @@ std::string RecordingFileName(const std::string& out, bool split, std::uint64_t 
       .string();
 }
 
+void ValidateRecorderOptions(const RecorderOptions& ro) {
+  if (ro.compression != "zstd" && ro.compression != "none") {
+    throw ConfigError("--compression", "must be zstd or none, got '" + ro.compression + "'");
+  }
+  if (ro.chunk_kib == 0) throw ConfigError("--chunk-kib", "must be at least 1");
+  if (!(ro.queue_mib > 0)) throw ConfigError("--queue-mib", "must be positive");
+  if (!(ro.split_mib >= 0) || !(ro.split_seconds >= 0)) {
+    throw ConfigError("--split-mib/--split-seconds", "must be at least 0");
+  }
+}
+
+bool SplitDue(const RecorderOptions& ro, std::uint64_t file_messages,
+              std::optional<std::uint64_t> mcap_bytes, double file_age_seconds) {
+  if (file_messages == 0) return false;
+  return (ro.split_mib > 0 && mcap_bytes &&
+          static_cast<double>(*mcap_bytes) >= ro.split_mib * 1048576.0) ||
+         (ro.split_seconds > 0 && file_age_seconds >= ro.split_seconds);
+}
+
 Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
                    const RecorderOptions& ro)
     : Service(std::string(dds::kRecorder), opts, config), ro_(ro) {
   jsonl_ = std::filesystem::path(ro_.out).extension() == ".jsonl";
-  if (ro_.compression != "zstd" && ro_.compression != "none") {
-    throw ConfigError("--compression", "must be zstd or none, got '" + ro_.compression + "'");
-  }
-  if (ro_.chunk_kib == 0) throw ConfigError("--chunk-kib", "must be at least 1");
-  if (!(ro_.queue_mib > 0)) throw ConfigError("--queue-mib", "must be positive");
-  if (!(ro_.split_mib >= 0) || !(ro_.split_seconds >= 0)) {
-    throw ConfigError("--split-mib/--split-seconds", "must be at least 0");
-  }
-  std::vector<std::unique_ptr<Topic>> all;
-  for (const dds::RawTopic& rt : dds::StackRawTopics()) {
-    auto t = std::make_unique<Topic>();
-    t->raw = rt;
-    t->idl = dds::StackIdl();
-    t->qos = dds::TopicQos(*rt.id);
-    switch (*rt.id) {
-      case dds::TopicId::kSensorState:
-      case dds::TopicId::kMotorCommand:
-      case dds::TopicId::kTransition:
-      case dds::TopicId::kPredictionError:
-        t->rule = SeqRule::kStep;
-        break;
-      case dds::TopicId::kRegionStats:
-      case dds::TopicId::kLearningProgress:
-        t->rule = SeqRule::kStepGroups;
-        break;
-      case dds::TopicId::kServiceStatus:
-        t->rule = SeqRule::kHeartbeat;
-        break;
-      default:
-        t->rule = SeqRule::kNone;
-        break;
-    }
-    all.push_back(std::move(t));
-  }
-  if (ro_.ddsperf) {
-    auto t = std::make_unique<Topic>();
-    t->raw = {"DDSPerfRDataKS", "KeyedSeq", &KeyedSeq_desc, std::nullopt};
-    t->idl = kDdsperfIdl;
-    t->qos.Reliable().KeepAll().Volatile();
-    t->rule = SeqRule::kDdsperf;
-    all.push_back(std::move(t));
-  }
-  for (auto& t : all) {
-    t->record = (ro_.include.empty() || Matches(ro_.include, t->raw.name)) &&
-                !Matches(ro_.exclude, t->raw.name);
-    // ServiceStatus is read even when not recorded: it says when the stack is done.
-    if (!t->record && t->raw.id != dds::TopicId::kServiceStatus) continue;
-    if (ro_.best_effort) t->qos.BestEffort();
-    dds::Qos rq = t->qos;
-    rq.UserData(dds::ReaderTag(role_, run_id_));
-    // The topic with the topic's own QoS (that of every other participant).
-    t->entity = std::make_unique<dds::RawTopicEntity>(
-        participant_, t->raw, t->raw.id ? dds::TopicQos(*t->raw.id) : t->qos);
-    t->reader = std::make_unique<dds::RawReader>(participant_, *t->entity, rq);
-    waitset_.Attach(t->reader->condition(), 1);
-    topics_.push_back(std::move(t));
-  }
+  ValidateRecorderOptions(ro_);
+  for (auto& t : TopicsOfTheRun(ro_.ddsperf)) Subscribe(std::move(t));
   if (std::none_of(topics_.begin(), topics_.end(), [](const auto& t) { return t->record; })) {
     throw ConfigError("--include/--exclude", "no topic left to record");
   }
@@ -140,6 +123,43 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
       RecordingFileName(ro_.out, ro_.split_mib > 0 || ro_.split_seconds > 0, 0),
       jsonl_ ? "JSON lines" : "MCAP, " + ro_.compression, names);
   writer_thread_ = std::thread([this] { WriterLoop(); });
+}
+
+std::vector<std::unique_ptr<Recorder::Topic>> Recorder::TopicsOfTheRun(bool ddsperf) {
+  std::vector<std::unique_ptr<Topic>> all;
+  for (const dds::RawTopic& rt : dds::StackRawTopics()) {
+    auto t = std::make_unique<Topic>();
+    t->raw = rt;
+    t->idl = dds::StackIdl();
+    t->qos = dds::TopicQos(*rt.id);
+    t->rule = SeqRuleOf(*rt.id);
+    all.push_back(std::move(t));
+  }
+  if (ddsperf) {
+    auto t = std::make_unique<Topic>();
+    t->raw = {"DDSPerfRDataKS", "KeyedSeq", &KeyedSeq_desc, std::nullopt};
+    t->idl = kDdsperfIdl;
+    t->qos.Reliable().KeepAll().Volatile();
+    t->rule = SeqRule::kDdsperf;
+    all.push_back(std::move(t));
+  }
+  return all;
+}
+
+void Recorder::Subscribe(std::unique_ptr<Topic> t) {
+  t->record = (ro_.include.empty() || Matches(ro_.include, t->raw.name)) &&
+              !Matches(ro_.exclude, t->raw.name);
+  // ServiceStatus is read even when not recorded: it says when the stack is done.
+  if (!t->record && t->raw.id != dds::TopicId::kServiceStatus) return;
+  if (ro_.best_effort) t->qos.BestEffort();
+  dds::Qos rq = t->qos;
+  rq.UserData(dds::ReaderTag(role_, run_id_));
+  // The topic with the topic's own QoS (that of every other participant).
+  t->entity = std::make_unique<dds::RawTopicEntity>(participant_, t->raw,
+                                                    t->raw.id ? dds::TopicQos(*t->raw.id) : t->qos);
+  t->reader = std::make_unique<dds::RawReader>(participant_, *t->entity, rq);
+  waitset_.Attach(t->reader->condition(), 1);
+  topics_.push_back(std::move(t));
 }
 
 Recorder::~Recorder() {
@@ -191,69 +211,8 @@ void Recorder::Poll() {
   }
   Batch b;
   bool data = false;
-  for (std::uint32_t ti = 0; ti < topics_.size(); ++ti) {
-    Topic& t = *topics_[ti];
-    const bool status = t.raw.id == dds::TopicId::kServiceStatus;
-    // Every sample of one take was received by then: one clock reading a take.
-    const std::int64_t recv = NowNs();
-    t.reader->TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
-      auto w = writer_ids_.find(info.publication_handle);
-      if (w == writer_ids_.end()) {
-        const std::uint32_t id = next_writer_++;
-        w = writer_ids_.emplace(info.publication_handle, id).first;
-        b.new_writers.push_back({id,
-                                 {t.reader->WriterParticipant(info.publication_handle),
-                                  t.reader->WriterGuid(info.publication_handle)}});
-      }
-      if (t.record) {
-        b.items.push_back({ti, w->second, static_cast<std::uint32_t>(b.bytes.size()),
-                           static_cast<std::uint32_t>(bytes.size()), recv, info.source_timestamp});
-        b.bytes.insert(b.bytes.end(), bytes.begin(), bytes.end());
-      }
-      if (status) {
-        try {
-          dds::DecodedSample s(t.raw.desc, bytes);
-          const auto& m = s.as<iac_msgs_ServiceStatus>();
-          if (dds::View(m.run_id) == run_id_) {
-            services_[std::string(dds::View(m.service))] = {std::string(dds::View(m.role)),
-                                                            std::string(dds::View(m.state))};
-          }
-        } catch (const dds::CdrError& e) {
-          spdlog::warn("an undecodable ServiceStatus: {}", e.what());
-        }
-      } else {
-        data = true;
-        ++sensor_states_;
-      }
-    });
-  }
-  if (!b.items.empty()) {
-    const std::size_t n = b.items.size();
-    received_ += n;
-    CountReceived(n);
-    const std::size_t size = b.bytes.size() + n * sizeof(Item);
-    bool dropped = false;
-    {
-      std::lock_guard<std::mutex> lock(mu_);
-      if (queued_bytes_ + size > static_cast<std::size_t>(ro_.queue_mib * 1048576.0) &&
-          !queue_.empty()) {
-        dropped = true;
-        // The writers' ids must still reach the writer thread.
-        Batch ids;
-        ids.new_writers = std::move(b.new_writers);
-        queue_.push_back(std::move(ids));
-      } else {
-        queued_bytes_ += size;
-        queue_.push_back(std::move(b));
-      }
-    }
-    if (dropped) {
-      const std::uint64_t total = dropped_.fetch_add(n) + n;
-      spdlog::warn("the write queue is full ({} MiB): {} samples dropped ({} so far)",
-                   ro_.queue_mib, n, total);
-    }
-    cv_.notify_one();
-  }
+  for (std::uint32_t ti = 0; ti < topics_.size(); ++ti) data = TakeTopic(ti, b) || data;
+  if (!b.items.empty()) Enqueue(std::move(b));
   // Cyclone's own counts of samples lost or rejected on the way.
   std::uint64_t lost = 0;
   for (const auto& t : topics_) lost += t->reader->LostOrRejected();
@@ -261,23 +220,7 @@ void Recorder::Poll() {
 
   const auto now = std::chrono::steady_clock::now();
   if (data) last_sample_ = now;
-  if (ro_.stats_seconds > 0) {
-    const double dt = std::chrono::duration<double>(now - stats_at_).count();
-    if (dt >= ro_.stats_seconds) {
-      if (received_ > stats_received_) {
-        std::size_t queued = 0;
-        {
-          std::lock_guard<std::mutex> lock(mu_);
-          queued = queued_bytes_;
-        }
-        spdlog::info("rate: {} samples in {:.3f} s = {:.0f} samples/s (queued {} KiB)",
-                     received_ - stats_received_, dt,
-                     static_cast<double>(received_ - stats_received_) / dt, queued / 1024);
-      }
-      stats_at_ = now;
-      stats_received_ = received_;
-    }
-  }
+  if (ro_.stats_seconds > 0) LogRate(now);
   if (state() == "ready" && sensor_states_ > 0) SetState("running");
   if (state() == "running" && StackDone() && now - last_sample_ >= kQuiet) {
     std::unique_lock<std::mutex> lock(mu_);
@@ -289,6 +232,98 @@ void Recorder::Poll() {
   }
 }
 
+bool Recorder::TakeTopic(std::uint32_t ti, Batch& b) {
+  Topic& t = *topics_[ti];
+  const bool status = t.raw.id == dds::TopicId::kServiceStatus;
+  bool data = false;
+  // Every sample of one take was received by then: one clock reading a take.
+  const std::int64_t recv = NowNs();
+  t.reader->TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
+    const std::uint32_t writer = WriterId(t, info.publication_handle, b);
+    if (t.record) {
+      b.items.push_back({ti, writer, static_cast<std::uint32_t>(b.bytes.size()),
+                         static_cast<std::uint32_t>(bytes.size()), recv, info.source_timestamp});
+      b.bytes.insert(b.bytes.end(), bytes.begin(), bytes.end());
+    }
+    if (status) {
+      NoteServiceStatus(t, bytes);
+    } else {
+      data = true;
+      ++sensor_states_;
+    }
+  });
+  return data;
+}
+
+std::uint32_t Recorder::WriterId(const Topic& t, dds_instance_handle_t publication, Batch& b) {
+  auto w = writer_ids_.find(publication);
+  if (w == writer_ids_.end()) {
+    const std::uint32_t id = next_writer_++;
+    w = writer_ids_.emplace(publication, id).first;
+    b.new_writers.push_back(
+        {id, {t.reader->WriterParticipant(publication), t.reader->WriterGuid(publication)}});
+  }
+  return w->second;
+}
+
+void Recorder::NoteServiceStatus(const Topic& t, std::span<const std::uint8_t> bytes) {
+  try {
+    dds::DecodedSample s(t.raw.desc, bytes);
+    const auto& m = s.as<iac_msgs_ServiceStatus>();
+    if (dds::View(m.run_id) == run_id_) {
+      services_[std::string(dds::View(m.service))] = {std::string(dds::View(m.role)),
+                                                      std::string(dds::View(m.state))};
+    }
+  } catch (const dds::CdrError& e) {
+    spdlog::warn("an undecodable ServiceStatus: {}", e.what());
+  }
+}
+
+void Recorder::Enqueue(Batch&& b) {
+  const std::size_t n = b.items.size();
+  received_ += n;
+  CountReceived(n);
+  const std::size_t size = b.bytes.size() + n * sizeof(Item);
+  bool dropped = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (queued_bytes_ + size > static_cast<std::size_t>(ro_.queue_mib * 1048576.0) &&
+        !queue_.empty()) {
+      dropped = true;
+      // The writers' ids must still reach the writer thread.
+      Batch ids;
+      ids.new_writers = std::move(b.new_writers);
+      queue_.push_back(std::move(ids));
+    } else {
+      queued_bytes_ += size;
+      queue_.push_back(std::move(b));
+    }
+  }
+  if (dropped) {
+    const std::uint64_t total = dropped_.fetch_add(n) + n;
+    spdlog::warn("the write queue is full ({} MiB): {} samples dropped ({} so far)", ro_.queue_mib,
+                 n, total);
+  }
+  cv_.notify_one();
+}
+
+void Recorder::LogRate(std::chrono::steady_clock::time_point now) {
+  const double dt = std::chrono::duration<double>(now - stats_at_).count();
+  if (dt < ro_.stats_seconds) return;
+  if (received_ > stats_received_) {
+    std::size_t queued = 0;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      queued = queued_bytes_;
+    }
+    spdlog::info("rate: {} samples in {:.3f} s = {:.0f} samples/s (queued {} KiB)",
+                 received_ - stats_received_, dt,
+                 static_cast<double>(received_ - stats_received_) / dt, queued / 1024);
+  }
+  stats_at_ = now;
+  stats_received_ = received_;
+}
+
 void Recorder::OpenFile() {
   const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
   const std::string path = RecordingFileName(ro_.out, split, file_index_);
@@ -298,44 +333,47 @@ void Recorder::OpenFile() {
     jsonl_buf_.resize(1 << 20);
     std::setvbuf(jsonl_file_, jsonl_buf_.data(), _IOFBF, jsonl_buf_.size());
   } else {
-    mcap::WriterOptions wo;
-    wo.compression =
-        ro_.compression == "zstd" ? mcap::Compression::kZstd : mcap::Compression::kNone;
-    wo.zstd_level = ro_.zstd_level;
-    wo.chunk_size = ro_.chunk_kib * 1024;
-    wo.flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-        std::chrono::duration<double>(ro_.flush_seconds));
-    wo.library = "iac-recorder";
-    try {
-      mcap_ = mcap::McapWriter::Create(path, wo);
-    } catch (const std::exception& e) {
-      throw std::runtime_error("cannot write the recording '" + path + "': " + e.what());
-    }
-    channel_of_.assign(topics_.size(), 0);
-    for (std::size_t i = 0; i < topics_.size(); ++i) {
-      const Topic& t = *topics_[i];
-      if (!t.record) continue;
-      const std::uint16_t schema =
-          mcap_->AddSchema(t.raw.type_name, std::string(mcap::kSchemaEncodingOmgIdl), t.idl);
-      mcap::KeyValueMap meta;
-      meta[std::string(mcap::channel_key::kTypeName)] = t.raw.type_name;
-      meta[std::string(mcap::channel_key::kPartition)] = "";
-      for (const auto& [k, v] : dds::DescribeQos(t.qos)) meta[k] = v;
-      channel_of_[i] =
-          mcap_->AddChannel(schema, t.raw.name, std::string(mcap::kMessageEncodingCdr), meta);
-    }
-    const std::string cfg = ToJson(config_);
-    mcap::Attachment a;
-    a.log_time = a.create_time = static_cast<mcap::Timestamp>(NowNs());
-    a.name = "experiment.json";
-    a.media_type = "application/json";
-    a.data.assign(cfg.begin(), cfg.end());
-    mcap_->WriteAttachment(a);
+    OpenMcap(path);
   }
   file_opened_ = last_flush_ = std::chrono::steady_clock::now();
   file_messages_ = 0;
   std::lock_guard<std::mutex> lock(counts_mu_);
   counts_.files = file_index_ + 1;
+}
+
+void Recorder::OpenMcap(const std::string& path) {
+  mcap::WriterOptions wo;
+  wo.compression = ro_.compression == "zstd" ? mcap::Compression::kZstd : mcap::Compression::kNone;
+  wo.zstd_level = ro_.zstd_level;
+  wo.chunk_size = ro_.chunk_kib * 1024;
+  wo.flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(ro_.flush_seconds));
+  wo.library = "iac-recorder";
+  try {
+    mcap_ = mcap::McapWriter::Create(path, wo);
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot write the recording '" + path + "': " + e.what());
+  }
+  channel_of_.assign(topics_.size(), 0);
+  for (std::size_t i = 0; i < topics_.size(); ++i) {
+    const Topic& t = *topics_[i];
+    if (!t.record) continue;
+    const std::uint16_t schema =
+        mcap_->AddSchema(t.raw.type_name, std::string(mcap::kSchemaEncodingOmgIdl), t.idl);
+    mcap::KeyValueMap meta;
+    meta[std::string(mcap::channel_key::kTypeName)] = t.raw.type_name;
+    meta[std::string(mcap::channel_key::kPartition)] = "";
+    for (const auto& [k, v] : dds::DescribeQos(t.qos)) meta[k] = v;
+    channel_of_[i] =
+        mcap_->AddChannel(schema, t.raw.name, std::string(mcap::kMessageEncodingCdr), meta);
+  }
+  const std::string cfg = ToJson(config_);
+  mcap::Attachment a;
+  a.log_time = a.create_time = static_cast<mcap::Timestamp>(NowNs());
+  a.name = "experiment.json";
+  a.media_type = "application/json";
+  a.data.assign(cfg.begin(), cfg.end());
+  mcap_->WriteAttachment(a);
 }
 
 void Recorder::CloseFile() {
@@ -444,6 +482,24 @@ void Recorder::Process(const Batch& b) {
     if (writers_.size() <= id) writers_.resize(id + 1);
     writers_[id] = guids;
   }
+  CheckSequences(b);
+  std::uint64_t written = 0;
+  for (const Item& it : b.items) {
+    const std::span<const std::uint8_t> bytes(b.bytes.data() + it.offset, it.size);
+    const std::uint64_t seq = topic_counts_[it.topic]++;
+    if (jsonl_) {
+      WriteJsonLine(it, bytes, seq);
+    } else {
+      WriteMcapMessage(it, bytes, seq);
+    }
+    ++written;
+  }
+  file_messages_ += written;
+  std::lock_guard<std::mutex> lock(counts_mu_);
+  counts_.samples += written;
+}
+
+void Recorder::CheckSequences(const Batch& b) {
   // Each writer's sequence. A take returns a keyed topic's samples instance
   // by instance, not in the order they were written; but everything a writer
   // sent before a take is in it (reliable, in order), so sorting one take's
@@ -472,95 +528,51 @@ void Recorder::Process(const Batch& b) {
       last_transition_ = std::max(last_transition_, static_cast<std::int64_t>(q.value));
     }
   }
-  std::uint64_t written = 0;
-  for (const Item& it : b.items) {
-    const Topic& t = *topics_[it.topic];
-    const std::span<const std::uint8_t> bytes(b.bytes.data() + it.offset, it.size);
-    const std::uint64_t seq = topic_counts_[it.topic]++;
-    if (jsonl_) {
-      nlohmann::json sample = nullptr;
-      try {
-        dds::DecodedSample s(t.raw.desc, bytes);
-        if (t.raw.id) sample = dds::SampleJson(*t.raw.id, s.get());
-      } catch (const dds::CdrError& e) {
-        sample = {{"error", e.what()}};
-      }
-      nlohmann::json line = {{"topic", t.raw.name},
-                             {"seq", seq},
-                             {"recv_ns", it.recv_ns},
-                             {"source_ns", it.source_ns},
-                             {"writer", writers_[it.writer].first},
-                             {"sample", std::move(sample)}};
-      const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-      std::fwrite(text.data(), 1, text.size(), jsonl_file_);
-      std::fputc('\n', jsonl_file_);
-    } else {
-      mcap::Message m;
-      m.channel_id = channel_of_[it.topic];
-      m.sequence = static_cast<std::uint32_t>(seq + 1);
-      m.log_time = static_cast<mcap::Timestamp>(it.recv_ns);
-      m.publish_time = static_cast<mcap::Timestamp>(std::max<std::int64_t>(it.source_ns, 0));
-      m.data = bytes;
-      mcap_->Write(m);
-    }
-    ++written;
+}
+
+void Recorder::WriteJsonLine(const Item& it, std::span<const std::uint8_t> bytes,
+                             std::uint64_t seq) {
+  const Topic& t = *topics_[it.topic];
+  nlohmann::json sample = nullptr;
+  try {
+    dds::DecodedSample s(t.raw.desc, bytes);
+    if (t.raw.id) sample = dds::SampleJson(*t.raw.id, s.get());
+  } catch (const dds::CdrError& e) {
+    sample = {{"error", e.what()}};
   }
-  file_messages_ += written;
-  std::lock_guard<std::mutex> lock(counts_mu_);
-  counts_.samples += written;
+  nlohmann::json line = {{"topic", t.raw.name},
+                         {"seq", seq},
+                         {"recv_ns", it.recv_ns},
+                         {"source_ns", it.source_ns},
+                         {"writer", writers_[it.writer].first},
+                         {"sample", std::move(sample)}};
+  const std::string text = line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  std::fwrite(text.data(), 1, text.size(), jsonl_file_);
+  std::fputc('\n', jsonl_file_);
+}
+
+void Recorder::WriteMcapMessage(const Item& it, std::span<const std::uint8_t> bytes,
+                                std::uint64_t seq) {
+  mcap::Message m;
+  m.channel_id = channel_of_[it.topic];
+  m.sequence = static_cast<std::uint32_t>(seq + 1);
+  m.log_time = static_cast<mcap::Timestamp>(it.recv_ns);
+  m.publish_time = static_cast<mcap::Timestamp>(std::max<std::int64_t>(it.source_ns, 0));
+  m.data = bytes;
+  mcap_->Write(m);
 }
 
 void Recorder::WriterLoop() {
-  const auto flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-      std::chrono::duration<double>(ro_.flush_seconds));
-  const bool jsonl_flush_often = jsonl_;
   try {
     for (;;) {
-      std::deque<Batch> work;
-      bool stop;
-      {
-        std::unique_lock<std::mutex> lock(mu_);
-        cv_.wait_for(lock, std::chrono::milliseconds(100),
-                     [&] { return !queue_.empty() || stopping_; });
-        work.swap(queue_);
-        stop = stopping_;
-      }
-      std::size_t done_bytes = 0;
-      for (const Batch& b : work) {
-        Process(b);
-        done_bytes += b.bytes.size() + b.items.size() * sizeof(Item);
-      }
-      {
-        std::lock_guard<std::mutex> lock(mu_);
-        queued_bytes_ -= std::min(queued_bytes_, done_bytes);
-      }
+      bool stop = false;
+      const std::deque<Batch> work = TakeWork(stop);
+      ProcessWork(work);
       const auto now = std::chrono::steady_clock::now();
-      // An idle recorder still puts what it holds on disk.
-      if (now - last_flush_ >=
-          (jsonl_flush_often ? std::chrono::milliseconds(100) : flush_period)) {
-        if (jsonl_) {
-          if (std::fflush(jsonl_file_) != 0)
-            throw std::runtime_error("cannot write '" + ro_.out + "'");
-        } else if (mcap_->pending_chunk_bytes() > 0) {
-          mcap_->Flush();
-        }
-        last_flush_ = now;
-      }
-      // A line the launcher follows (deploy/iac-stack: the run's progress).
-      if (last_transition_ > logged_transition_ &&
-          now - last_progress_log_ >= std::chrono::seconds(2)) {
-        spdlog::info("progress: recorded transitions up to step {}", last_transition_);
-        logged_transition_ = last_transition_;
-        last_progress_log_ = now;
-      }
-      const bool split_now =
-          file_messages_ > 0 &&
-          ((ro_.split_mib > 0 && !jsonl_ && mcap_ &&
-            static_cast<double>(mcap_->bytes_written() + mcap_->pending_chunk_bytes()) >=
-                ro_.split_mib * 1048576.0) ||
-           (ro_.split_seconds > 0 &&
-            now - file_opened_ >= std::chrono::duration<double>(ro_.split_seconds)));
-      if (split_now && !stop) {
+      FlushIfDue(now);
+      LogProgress(now);
+      if (!stop && SplitDue(ro_, file_messages_, McapBytes(),
+                            std::chrono::duration<double>(now - file_opened_).count())) {
         CloseFile();
         ++file_index_;
         OpenFile();
@@ -578,6 +590,53 @@ void Recorder::WriterLoop() {
     failure_ = std::string("the recording failed: ") + e.what();
     failed_.store(true);
   }
+}
+
+std::deque<Recorder::Batch> Recorder::TakeWork(bool& stop) {
+  std::deque<Batch> work;
+  std::unique_lock<std::mutex> lock(mu_);
+  cv_.wait_for(lock, std::chrono::milliseconds(100), [&] { return !queue_.empty() || stopping_; });
+  work.swap(queue_);
+  stop = stopping_;
+  return work;
+}
+
+void Recorder::ProcessWork(const std::deque<Batch>& work) {
+  std::size_t done_bytes = 0;
+  for (const Batch& b : work) {
+    Process(b);
+    done_bytes += b.bytes.size() + b.items.size() * sizeof(Item);
+  }
+  std::lock_guard<std::mutex> lock(mu_);
+  queued_bytes_ -= std::min(queued_bytes_, done_bytes);
+}
+
+void Recorder::FlushIfDue(std::chrono::steady_clock::time_point now) {
+  const auto flush_period = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(ro_.flush_seconds));
+  // An idle recorder still puts what it holds on disk.
+  if (now - last_flush_ < (jsonl_ ? std::chrono::milliseconds(100) : flush_period)) return;
+  if (jsonl_) {
+    if (std::fflush(jsonl_file_) != 0) throw std::runtime_error("cannot write '" + ro_.out + "'");
+  } else if (mcap_->pending_chunk_bytes() > 0) {
+    mcap_->Flush();
+  }
+  last_flush_ = now;
+}
+
+void Recorder::LogProgress(std::chrono::steady_clock::time_point now) {
+  // A line the launcher follows (deploy/iac-stack: the run's progress).
+  if (last_transition_ > logged_transition_ &&
+      now - last_progress_log_ >= std::chrono::seconds(2)) {
+    spdlog::info("progress: recorded transitions up to step {}", last_transition_);
+    logged_transition_ = last_transition_;
+    last_progress_log_ = now;
+  }
+}
+
+std::optional<std::uint64_t> Recorder::McapBytes() const {
+  if (jsonl_ || !mcap_) return std::nullopt;
+  return mcap_->bytes_written() + mcap_->pending_chunk_bytes();
 }
 
 }  // namespace iac::svc

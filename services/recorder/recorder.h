@@ -1,4 +1,4 @@
-// The recorder (DESIGN §5, docs/mcap.md "The recorder"): subscribes to every
+// The recorder (docs/mcap.md, "The recorder"): subscribes to every
 // topic of the run (or those its include/exclude patterns keep) and writes
 // each sample's serialized bytes, as DDS carried them, into MCAP files
 // (message encoding `cdr`, the IDL as an `omgidl` schema, one channel per
@@ -25,6 +25,8 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <span>
 #include <string>
 #include <thread>
 #include <vector>
@@ -92,14 +94,53 @@ class Recorder final : public dds::Service {
     std::uint32_t got = 0, want = 0;
   };
 
+  // The topics a recorder can read: the stack's, and ddsperf's if asked.
+  static std::vector<std::unique_ptr<Topic>> TopicsOfTheRun(bool ddsperf);
+  // Keeps the topic if --include/--exclude record it (ServiceStatus is kept
+  // anyway) and creates its reader on the waitset.
+  void Subscribe(std::unique_ptr<Topic> t);
+
+  // Receive thread.
+  // Takes every sample of topic `ti` into `b` (if recorded) and notes the
+  // services' states; true if it took a data sample (not ServiceStatus).
+  bool TakeTopic(std::uint32_t ti, Batch& b);
+  // The recorder's id of a DDS writer; a new one is added to b.new_writers.
+  std::uint32_t WriterId(const Topic& t, dds_instance_handle_t publication, Batch& b);
+  // Notes the role and state of a service of this run.
+  void NoteServiceStatus(const Topic& t, std::span<const std::uint8_t> bytes);
+  // Queues the batch for the writer thread, or drops (and counts) its
+  // samples when the queue is full; the new writers' ids are queued anyway.
+  void Enqueue(Batch&& b);
+  // Logs the receive rate once every --stats-seconds.
+  void LogRate(std::chrono::steady_clock::time_point now);
   bool StackDone() const;
+
+  // Writer thread.
   void WriterLoop();
+  // Waits up to 100 ms for batches; takes them all and whether to stop.
+  std::deque<Batch> TakeWork(bool& stop);
+  // Writes the batches and takes their bytes off the queue's count.
+  void ProcessWork(const std::deque<Batch>& work);
   void Process(const Batch& b);
+  // Checks each writer's sequence over the batch (sorted by value).
+  void CheckSequences(const Batch& b);
+  void WriteJsonLine(const Item& it, std::span<const std::uint8_t> bytes, std::uint64_t seq);
+  void WriteMcapMessage(const Item& it, std::span<const std::uint8_t> bytes, std::uint64_t seq);
+  // Hands what the file holds to the OS once every --flush-seconds (JSON
+  // lines: every 100 ms).
+  void FlushIfDue(std::chrono::steady_clock::time_point now);
+  // The launcher's progress line, at most every 2 s.
+  void LogProgress(std::chrono::steady_clock::time_point now);
+  // The bytes of the open MCAP file, written and pending (nullopt: JSON lines).
+  std::optional<std::uint64_t> McapBytes() const;
   bool ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes, std::uint64_t& value,
                        std::uint32_t& group) const;
   void CheckSequence(const Topic& t, std::uint32_t topic_index, std::uint32_t writer,
                      std::uint64_t value, std::uint32_t group);
   void OpenFile();
+  // Creates the MCAP writer with a schema and channel per recorded topic
+  // and the experiment.json attachment.
+  void OpenMcap(const std::string& path);
   void CloseFile();
 
   RecorderOptions ro_;
@@ -143,6 +184,16 @@ class Recorder final : public dds::Service {
 
   std::thread writer_thread_;
 };
+
+// Throws ConfigError, naming the flag, for options a recorder cannot use.
+void ValidateRecorderOptions(const RecorderOptions& ro);
+
+// Whether the open file is to be closed and the next one started: it holds
+// messages, and it has reached --split-mib (MCAP only: `mcap_bytes` is what
+// its writer has written and holds, nullopt for JSON lines) or is
+// --split-seconds old.
+bool SplitDue(const RecorderOptions& ro, std::uint64_t file_messages,
+              std::optional<std::uint64_t> mcap_bytes, double file_age_seconds);
 
 // The file names a split recording takes: `out` itself without splitting,
 // else <stem>_<n><ext> (n from 0).

@@ -18,3 +18,6 @@ add_test(NAME recorder_stack_check
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/stack_recording_check.sh
           ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/npm ${CMAKE_CURRENT_BINARY_DIR}/stack_check)
 set_tests_properties(recorder_stack_check PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+
+# The recorder's option checks and split rule, without DDS.
+iac_test(recorder_options_test SOURCES recorder_options_test.cc LIBS iac_svc_recorder)
