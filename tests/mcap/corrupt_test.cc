@@ -140,31 +140,42 @@ std::string StopReason(std::vector<std::uint8_t> bytes) {
   return st.ToString();
 }
 
-// Tests that each kind of damage is named: bad magic, a non-Header first
-// record, an absurd length, a chunk CRC, a zstd failure, an unsupported
-// compression, a summary CRC.
-TEST(CorruptionTest, ErrorsSayWhatIsWrong) {
-  const Sample s = WriteSample(TestOptions(true, Compression::kZstd, 1024), 60, 23, false);
-  const ChunkIndex ci = s.chunk_indexes.at(1);
-  auto expect_open_error = [](std::vector<std::uint8_t> b, const std::string& what) {
-    try {
-      McapReader::FromBytes(std::move(b));
-      ADD_FAILURE() << "opened; expected " << what;
-    } catch (const McapError& e) {
-      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
-    }
-  };
+// The file the tests of error messages damage: zstd chunks, no extras.
+Sample ErrorSample() {
+  return WriteSample(TestOptions(true, Compression::kZstd, 1024), 60, 23, false);
+}
+
+void ExpectOpenError(std::vector<std::uint8_t> b, const std::string& what) {
+  try {
+    McapReader::FromBytes(std::move(b));
+    ADD_FAILURE() << "opened; expected " << what;
+  } catch (const McapError& e) {
+    EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+  }
+}
+
+// Tests that damage found on opening is named: bad magic, a non-Header
+// first record.
+TEST(CorruptionTest, OpeningErrorsSayWhatIsWrong) {
+  const Sample s = ErrorSample();
   {
     auto b = s.bytes;
     b[1] = 'X';
-    expect_open_error(b, "bad magic");
-    expect_open_error(std::vector<std::uint8_t>{'h', 'e', 'l', 'l', 'o'}, "bad magic");
+    ExpectOpenError(b, "bad magic");
+    ExpectOpenError(std::vector<std::uint8_t>{'h', 'e', 'l', 'l', 'o'}, "bad magic");
   }
   {
     auto b = s.bytes;
     b[8] = 0x05;
-    expect_open_error(b, "not a Header");
+    ExpectOpenError(b, "not a Header");
   }
+}
+
+// Tests that damage found by a scan is named: an absurd length, a chunk CRC,
+// a zstd failure, an unsupported compression.
+TEST(CorruptionTest, ScanErrorsSayWhatIsWrong) {
+  const Sample s = ErrorSample();
+  const ChunkIndex ci = s.chunk_indexes.at(1);
   {
     auto b = s.bytes;
     StoreU64(b.data() + ci.chunk_start_offset + 1, std::uint64_t{1} << 62);
@@ -204,6 +215,12 @@ TEST(CorruptionTest, ErrorsSayWhatIsWrong) {
     const std::string why = StopReason(b);
     EXPECT_NE(why.find("unsupported compression 'lzma'"), std::string::npos) << why;
   }
+}
+
+// Tests that a summary CRC mismatch is named and leaves the summary unused,
+// the intact data section read by a scan.
+TEST(CorruptionTest, SummaryCrcMismatchFallsBackToAScan) {
+  const Sample s = ErrorSample();
   {
     auto b = s.bytes;
     b[b.size() - kFileTailSize - 3] ^= 0x40;  // inside the summary offsets

@@ -2,6 +2,7 @@
 // messages a reader is expected to give back.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <random>
 #include <string>
@@ -67,17 +68,10 @@ inline WriterOptions TestOptions(bool chunked, Compression compression, std::uin
   return o;
 }
 
-// Writes a sample file: two schemas, three channels (one without schema,
-// QoS in the metadata), `n` messages with random sizes (some empty, one
-// bigger than a chunk), and with `extras` an attachment and a metadata
-// record in the middle.
-inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t seed,
-                          bool extras = true) {
-  Sample s;
-  auto sink = std::make_unique<MemorySink>();
-  MemorySink* mem = sink.get();
-  McapWriter w(std::move(sink), options);
-  std::mt19937_64 rng(seed);
+// Adds the sample's two schemas (the first one twice: one id) and three
+// channels (QoS in the first one's metadata, none on the third, which has no
+// schema); returns the channel ids.
+inline std::array<std::uint16_t, 3> AddSampleChannels(McapWriter& w) {
   const std::string idl(kSchemaEncodingOmgIdl);
   const std::string cdr(kMessageEncodingCdr);
   const std::uint16_t s1 = w.AddSchema("iac::msg::Transition", idl, kTransitionIdl);
@@ -94,7 +88,47 @@ inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t see
   const std::uint16_t c2 = w.AddChannel(s2, "iac/learning_progress", cdr,
                                         {{std::string(key::kDurability), "transient_local"}});
   const std::uint16_t c3 = w.AddChannel(0, "iac/raw", cdr, {});
-  const std::uint16_t ids[] = {c1, c2, c3};
+  return {c1, c2, c3};
+}
+
+// Writes an attachment (the experiment config) and a metadata record at
+// time `t`, and notes them in `s`.
+inline void WriteSampleExtras(McapWriter& w, Timestamp t, Sample& s) {
+  Attachment a;
+  a.log_time = t;
+  a.create_time = t - 5;
+  a.name = "experiment.json";
+  a.media_type = "application/json";
+  const std::string json = R"({"world":"toy_room","seed":1})";
+  a.data.assign(json.begin(), json.end());
+  w.WriteAttachment(a);
+  s.attachments.push_back(a);
+  Metadata md{"iac.run", {{"run_id", "test-run"}, {"missed_samples", "0"}}};
+  w.WriteMetadata(md);
+  s.metadata.push_back(md);
+}
+
+// Marks the messages from `closed` on as complete at the end of the
+// writer's last chunk; returns the new count of messages in closed chunks.
+inline std::size_t MarkCompleteAtLastChunk(const McapWriter& w, Sample& s, std::size_t closed) {
+  const ChunkIndex& ci = w.chunk_indexes().back();
+  for (; closed < s.messages.size(); ++closed)
+    s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
+  return closed;
+}
+
+// Writes a sample file: two schemas, three channels (one without schema,
+// QoS in the metadata), `n` messages with random sizes (some empty, one
+// bigger than a chunk), and with `extras` an attachment and a metadata
+// record in the middle.
+inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t seed,
+                          bool extras = true) {
+  Sample s;
+  auto sink = std::make_unique<MemorySink>();
+  MemorySink* mem = sink.get();
+  McapWriter w(std::move(sink), options);
+  std::mt19937_64 rng(seed);
+  const std::array<std::uint16_t, 3> ids = AddSampleChannels(w);
   std::uint32_t seq[4] = {0, 0, 0, 0};
   Timestamp t = 1714564800000000000ull;  // 2024-05-01T12:00:00Z
   std::size_t closed = 0;                // messages in closed chunks
@@ -116,31 +150,12 @@ inline Sample WriteSample(const WriterOptions& options, int n, std::uint64_t see
       s.messages.back().complete_at = w.bytes_written();
     } else if (w.statistics().chunk_count != chunks) {
       chunks = w.statistics().chunk_count;
-      const ChunkIndex& ci = w.chunk_indexes().back();
-      for (; closed < s.messages.size(); ++closed)
-        s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
+      closed = MarkCompleteAtLastChunk(w, s, closed);
     }
-    if (extras && i == n / 3) {
-      Attachment a;
-      a.log_time = t;
-      a.create_time = t - 5;
-      a.name = "experiment.json";
-      a.media_type = "application/json";
-      const std::string json = R"({"world":"toy_room","seed":1})";
-      a.data.assign(json.begin(), json.end());
-      w.WriteAttachment(a);
-      s.attachments.push_back(a);
-      Metadata md{"iac.run", {{"run_id", "test-run"}, {"missed_samples", "0"}}};
-      w.WriteMetadata(md);
-      s.metadata.push_back(md);
-    }
+    if (extras && i == n / 3) WriteSampleExtras(w, t, s);
   }
   w.Close();
-  if (options.chunked && closed < s.messages.size()) {
-    const ChunkIndex& ci = w.chunk_indexes().back();
-    for (; closed < s.messages.size(); ++closed)
-      s.messages[closed].complete_at = ci.chunk_start_offset + ci.chunk_length;
-  }
+  if (options.chunked && closed < s.messages.size()) MarkCompleteAtLastChunk(w, s, closed);
   s.bytes = mem->data();
   s.schemas = w.schemas();
   s.channels = w.channels();

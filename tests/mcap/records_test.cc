@@ -34,8 +34,9 @@ TEST(Crc32Test, MatchesTheStandardCheckValue) {
   EXPECT_EQ(parts.value(), ComputeCrc32(Str(text)));
 }
 
-// Tests that every record kind survives encoding and parsing unchanged.
-TEST(RecordsTest, EveryRecordRoundTrips) {
+// Tests that the records of the file's frame and of the data section
+// outside chunks survive encoding and parsing unchanged.
+TEST(RecordsTest, FrameAndDefinitionRecordsRoundTrip) {
   std::vector<std::uint8_t> b;
   AppendHeader(b, Header{"", "iac"});
   EXPECT_EQ(ParseHeader(Content(b, Opcode::kHeader)), (Header{"", "iac"}));
@@ -68,6 +69,15 @@ TEST(RecordsTest, EveryRecordRoundTrips) {
   EXPECT_EQ(std::vector<std::uint8_t>(m.data.begin(), m.data.end()), payload);
 
   b.clear();
+  AppendDataEnd(b, DataEnd{0xCAFEF00D});
+  EXPECT_EQ(ParseDataEnd(Content(b, Opcode::kDataEnd)), DataEnd{0xCAFEF00D});
+}
+
+// Tests that a chunk and the indexes of its messages survive encoding and
+// parsing unchanged.
+TEST(RecordsTest, ChunkAndIndexRecordsRoundTrip) {
+  std::vector<std::uint8_t> b;
+  const std::vector<std::uint8_t> payload = {9, 8, 7, 6};
   ChunkView cv{10, 20, 4, 0x1234, "zstd", {}};
   AppendChunkPrefix(b, cv, payload.size());
   b.insert(b.end(), payload.begin(), payload.end());
@@ -88,8 +98,12 @@ TEST(RecordsTest, EveryRecordRoundTrips) {
   const ChunkIndex ci{10, 20, 30, 40, {{1, 100}, {3, 200}}, 50, "zstd", 60, 70};
   AppendChunkIndex(b, ci);
   EXPECT_EQ(ParseChunkIndex(Content(b, Opcode::kChunkIndex)), ci);
+}
 
-  b.clear();
+// Tests that attachments, metadata and the summary's own records survive
+// encoding and parsing unchanged.
+TEST(RecordsTest, AttachmentMetadataAndSummaryRecordsRoundTrip) {
+  std::vector<std::uint8_t> b;
   const Attachment a{5, 4, "config.json", "application/json", {'{', '}'}};
   AppendAttachment(b, a);
   std::uint32_t stored = 0, computed = 1;
@@ -121,10 +135,6 @@ TEST(RecordsTest, EveryRecordRoundTrips) {
   const SummaryOffset so{0x08, 1000, 2000};
   AppendSummaryOffset(b, so);
   EXPECT_EQ(ParseSummaryOffset(Content(b, Opcode::kSummaryOffset)), so);
-
-  b.clear();
-  AppendDataEnd(b, DataEnd{0xCAFEF00D});
-  EXPECT_EQ(ParseDataEnd(Content(b, Opcode::kDataEnd)), DataEnd{0xCAFEF00D});
 }
 
 // Tests that a record cut anywhere fails to parse with an error naming the

@@ -62,8 +62,12 @@ TEST_P(RoundTripTest, EveryRecordKindReadsBack) {
   EXPECT_EQ(r.ReadMetadata(), s.metadata);
   const std::vector<std::string> problems = r.Check();
   EXPECT_TRUE(problems.empty()) << ::testing::PrintToString(problems);
+}
 
-  // Every record kind is in the file, where the spec puts it.
+// Tests that every record kind is in the file, where the spec puts it, as
+// many times as the file's messages and chunks call for.
+TEST_P(RoundTripTest, EveryRecordKindIsWhereTheSpecPutsIt) {
+  const Sample s = WriteSample(Options(), 300, 1);
   std::map<std::uint8_t, int> top;
   std::uint64_t at = kMagic.size();
   while (at < s.bytes.size() - kMagic.size()) {

@@ -158,8 +158,7 @@ TEST(SummaryTest, ReaderOptions) {
   EXPECT_TRUE(r2.footer().has_value());
 }
 
-// Tests each record the summary cannot hold, and a record cut short or
-// corrupt: named with its offset.
+// Tests each record the summary cannot hold, named with its offset.
 TEST(SummaryTest, RecordsOutOfPlace) {
   {
     SummaryBuilder s = SummaryBuilder::Sound();
@@ -189,6 +188,11 @@ TEST(SummaryTest, RecordsOutOfPlace) {
     ExpectScanned(r, "Statistics record at offset " + std::to_string(stats_at) +
                          " in the Summary Offset section");
   }
+}
+
+// Tests summary records cut short, running past the Footer, or corrupt:
+// named with their offset.
+TEST(SummaryTest, RecordsCutShortOrCorrupt) {
   {
     SummaryBuilder s = SummaryBuilder::Sound();
     s.offsets.clear();

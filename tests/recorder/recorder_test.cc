@@ -145,6 +145,51 @@ TEST(RecorderTest, CountsEverySampleMissingFromAWritersSequence) {
       << ReadFile(dir / "info.txt");
 }
 
+// The file offset at which each chunk of a recording ends, with the count
+// of messages up to it (cumulative).
+std::vector<std::pair<std::uint64_t, std::uint64_t>> ChunkEndsAndCounts(
+    const std::filesystem::path& file) {
+  mcap::McapReader full = mcap::McapReader::Open(file);
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> out;
+  std::uint64_t total = 0, last_end = 0;
+  full.ForEachMessage([&](const mcap::MessageView& v) {
+    const std::uint64_t end = v.record_offset + v.record_length;
+    if (end != last_end && last_end) out.emplace_back(last_end, total);
+    last_end = end;
+    ++total;
+    return true;
+  });
+  out.emplace_back(last_end, total);
+  return out;
+}
+
+// Every byte of the first 4 KiB and 8 bytes either side of every 4th
+// chunk's end, and every 997th byte elsewhere.
+std::set<std::size_t> CutsToTry(
+    std::size_t size, const std::vector<std::pair<std::uint64_t, std::uint64_t>>& chunk_ends) {
+  std::set<std::size_t> cuts;
+  for (std::size_t c = 0; c <= size; c += c < 4096 ? 1 : 997) cuts.insert(c);
+  for (std::size_t k = 0; k < chunk_ends.size(); k += 4) {
+    const std::size_t end = chunk_ends[k].first;
+    for (std::size_t c = end - 8; c <= end + 8 && c <= size; ++c) cuts.insert(c);
+  }
+  return cuts;
+}
+
+// The messages our reader yields from the first `cut` bytes of a file (an
+// McapError is a test failure).
+std::uint64_t MessagesBefore(const std::string& bytes, std::size_t cut) {
+  std::vector<std::uint8_t> prefix(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(cut));
+  std::uint64_t got = 0;
+  try {
+    mcap::McapReader r = mcap::McapReader::FromBytes(std::move(prefix));
+    r.ForEachMessage([&](const mcap::MessageView&) { return ++got, true; });
+  } catch (const mcap::McapError& e) {
+    ADD_FAILURE() << "cut at " << cut << ": " << e.what();
+  }
+  return got;
+}
+
 TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsTheCompleteChunks) {
   UseLoopback();
   const auto dir = TestDir();
@@ -171,39 +216,14 @@ TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsT
   // either side of every 4th chunk's end, and at every 997th byte elsewhere:
   // the messages read are exactly those of the chunks that end before the cut.
   const std::string bytes = ReadFile(dir / "rec.mcap");
-  mcap::McapReader full = mcap::McapReader::Open(dir / "rec.mcap");
-  std::vector<std::pair<std::uint64_t, std::uint64_t>> chunk_end_and_count;  // cumulative
-  std::uint64_t total = 0, last_end = 0;
-  full.ForEachMessage([&](const mcap::MessageView& v) {
-    const std::uint64_t end = v.record_offset + v.record_length;
-    if (end != last_end && last_end) chunk_end_and_count.emplace_back(last_end, total);
-    last_end = end;
-    ++total;
-    return true;
-  });
-  chunk_end_and_count.emplace_back(last_end, total);
+  const auto chunk_end_and_count = ChunkEndsAndCounts(dir / "rec.mcap");
   ASSERT_GT(chunk_end_and_count.size(), 3u) << "several chunks";
-  std::set<std::size_t> cuts;
-  for (std::size_t c = 0; c <= bytes.size(); c += c < 4096 ? 1 : 997) cuts.insert(c);
-  for (std::size_t k = 0; k < chunk_end_and_count.size(); k += 4) {
-    const std::size_t end = chunk_end_and_count[k].first;
-    for (std::size_t c = end - 8; c <= end + 8 && c <= bytes.size(); ++c) cuts.insert(c);
-  }
-  for (const std::size_t cut : cuts) {
-    std::vector<std::uint8_t> prefix(bytes.begin(),
-                                     bytes.begin() + static_cast<std::ptrdiff_t>(cut));
+  for (const std::size_t cut : CutsToTry(bytes.size(), chunk_end_and_count)) {
     std::uint64_t want = 0;
     for (const auto& [end, n] : chunk_end_and_count) {
       if (end <= cut) want = n;
     }
-    std::uint64_t got = 0;
-    try {
-      mcap::McapReader r = mcap::McapReader::FromBytes(std::move(prefix));
-      r.ForEachMessage([&](const mcap::MessageView&) { return ++got, true; });
-    } catch (const mcap::McapError& e) {
-      ADD_FAILURE() << "cut at " << cut << ": " << e.what();
-    }
-    ASSERT_EQ(got, want) << "cut at " << cut;
+    ASSERT_EQ(MessagesBefore(bytes, cut), want) << "cut at " << cut;
   }
 }
 
