@@ -605,7 +605,7 @@ struct McapReader::State {
  private:
   void CutShort(ScanStatus status);
   bool ReadMagic();
-  void ReadHeader();
+  bool ReadHeader();
   void ReadSummary();
   bool ReadFooter(std::array<std::uint8_t, kFileTailSize>& tail);
   std::string FooterProblem(const Footer& f) const;
@@ -651,9 +651,10 @@ bool McapReader::State::ReadMagic() {
   return true;
 }
 
-// Reads the Header record at offset 8 and sets data_start after it. Throws
-// McapError for a record that is not a valid Header.
-void McapReader::State::ReadHeader() {
+// Reads the Header record at offset 8 and sets data_start after it; false
+// when the file ends inside it. Throws McapError for a record that is not a
+// valid Header.
+bool McapReader::State::ReadHeader() {
   std::array<std::uint8_t, kRecordPrefixSize> prefix{};
   src->ReadAt(8, prefix);
   if (prefix[0] != static_cast<std::uint8_t>(Opcode::kHeader)) {
@@ -670,7 +671,7 @@ void McapReader::State::ReadHeader() {
     CutShort({ScanStatus::End::kTruncated, 8,
               "Header record at offset 8 is cut short: it needs " + std::to_string(len) +
                   " bytes of content, the file has " + std::to_string(left)});
-    return;
+    return false;
   }
   std::vector<std::uint8_t> content(static_cast<std::size_t>(len));
   src->ReadAt(8 + kRecordPrefixSize, content);
@@ -680,12 +681,12 @@ void McapReader::State::ReadHeader() {
     throw McapError(std::string("corrupt MCAP file: Header record at offset 8: ") + e.what());
   }
   data_start = 8 + kRecordPrefixSize + len;
-  ReadSummary();
+  return true;
 }
 
 void McapReader::State::Open() {
   size = src->size();
-  if (ReadMagic()) ReadHeader();
+  if (ReadMagic() && ReadHeader()) ReadSummary();
 }
 
 void McapReader::State::ReadSummary() {
