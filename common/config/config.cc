@@ -4,17 +4,16 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <cerrno>
-#include <cmath>
-#include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <limits>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
 #include <utility>
 
 #include "common/config/experiment.pb.h"
+#include "common/iac/policy.h"
 
 namespace iac {
 namespace {
@@ -22,25 +21,21 @@ namespace {
 namespace pb = google::protobuf;
 using Json = nlohmann::ordered_json;
 
-// Ranges that are not the worlds' own (docs/configuration.md).
+// The range of Experiment::runs (docs/configuration.md).
 constexpr std::uint32_t kMaxRuns = 1024;
-constexpr std::size_t kMaxSmoothing = 100000;
-constexpr std::size_t kMaxWindow = 100000;
-constexpr std::size_t kMaxCandidates = 1000000;
-constexpr std::size_t kMaxStaleHalflife = 100000000;
 
 [[noreturn]] void Fail(const std::string& field, const std::string& reason) {
   throw ConfigError(field, reason);
 }
 
-std::string Fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
 std::string Join(const std::string& prefix, const std::string& name) {
   return prefix.empty() ? name : prefix + "." + name;
+}
+
+bool Known(WorldKind w) { return w == WorldKind::kToyRoom || w == WorldKind::kPlayground; }
+
+std::string UnknownValue(WorldKind w) {
+  return "unknown value " + std::to_string(static_cast<int>(w));
 }
 
 // ---------------------------------------------------------------------------
@@ -224,63 +219,75 @@ const pb::FieldDescriptor* FindField(const std::string& path) {
   Fail(path, reason);
 }
 
-// Parses `text` with nlohmann::json, refusing duplicate keys (which protobuf
-// accepts for some fields and nlohmann silently drops), naming their path.
-// `source` ("config file ...") prefixes the reasons, if not empty.
-Json ParseStrict(std::string_view text, const std::string& source) {
-  const std::string in = source.empty() ? std::string() : source + ": ";
+// Follows nlohmann's parse events to know the JSON path of the value being
+// parsed and the keys seen in each open object; fails on a key given twice.
+class DuplicateKeyCheck {
+ public:
+  // `in` ("config file ...: " or empty) prefixes the reasons.
+  explicit DuplicateKeyCheck(std::string in) : in_(std::move(in)) {}
+
+  // nlohmann's parser callback; throws ConfigError "<path>: duplicate key".
+  bool operator()(int /*depth*/, Json::parse_event_t event, Json& parsed) {
+    switch (event) {
+      case Json::parse_event_t::object_start:
+      case Json::parse_event_t::array_start:
+        BeginElement();
+        frames_.push_back({event == Json::parse_event_t::object_start, {}, {}, 0});
+        break;
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        if (!frames_.empty()) frames_.pop_back();
+        break;
+      case Json::parse_event_t::key:
+        OnKey(parsed.get<std::string>());
+        break;
+      case Json::parse_event_t::value:
+        BeginElement();
+        break;
+    }
+    return true;
+  }
+
+ private:
   struct Frame {
     bool object;
     std::set<std::string> keys;
     std::string key;        // member being parsed (objects)
     std::size_t index = 0;  // elements begun so far (arrays)
   };
-  std::vector<Frame> frames;
-  const auto path = [&frames]() {
+
+  void BeginElement() {
+    if (!frames_.empty() && !frames_.back().object) ++frames_.back().index;
+  }
+
+  void OnKey(std::string key) {
+    Frame& f = frames_.back();
+    const bool fresh = f.keys.insert(key).second;
+    f.key = std::move(key);
+    if (!fresh) Fail(Path(), in_ + "duplicate key");
+  }
+
+  // "policy.sensor_weights[2]": the open objects' keys and arrays' indices.
+  std::string Path() const {
     std::string p;
-    for (const Frame& f : frames) {
-      if (f.object) {
-        p = Join(p, f.key);
-      } else {
-        p += "[" + std::to_string(f.index - 1) + "]";
-      }
+    for (const Frame& f : frames_) {
+      p = f.object ? Join(p, f.key) : p + "[" + std::to_string(f.index - 1) + "]";
     }
     return p;
-  };
-  const auto begin_element = [&frames]() {
-    if (!frames.empty() && !frames.back().object) ++frames.back().index;
-  };
-  Json::parser_callback_t callback = [&](int /*depth*/, Json::parse_event_t event, Json& parsed) {
-    switch (event) {
-      case Json::parse_event_t::object_start:
-        begin_element();
-        frames.push_back({true, {}, {}, 0});
-        break;
-      case Json::parse_event_t::array_start:
-        begin_element();
-        frames.push_back({false, {}, {}, 0});
-        break;
-      case Json::parse_event_t::object_end:
-      case Json::parse_event_t::array_end:
-        if (!frames.empty()) frames.pop_back();
-        break;
-      case Json::parse_event_t::key: {
-        std::string key = parsed.get<std::string>();
-        if (!frames.back().keys.insert(key).second) {
-          frames.back().key = std::move(key);
-          Fail(path(), in + "duplicate key");
-        }
-        frames.back().key = std::move(key);
-        break;
-      }
-      case Json::parse_event_t::value:
-        begin_element();
-        break;
-    }
-    return true;
-  };
+  }
+
+  std::string in_;
+  std::vector<Frame> frames_;
+};
+
+// Parses `text` with nlohmann::json, refusing duplicate keys (which protobuf
+// accepts for some fields and nlohmann silently drops), naming their path.
+// `source` ("config file ...") prefixes the reasons, if not empty.
+Json ParseStrict(std::string_view text, const std::string& source) {
+  const std::string in = source.empty() ? std::string() : source + ": ";
+  DuplicateKeyCheck check(in);
   try {
-    return Json::parse(text.begin(), text.end(), callback);
+    return Json::parse(text.begin(), text.end(), std::ref(check));
   } catch (const Json::exception& e) {
     Fail("", in + "invalid JSON: " + e.what());
   }
@@ -321,57 +328,6 @@ Json Normalise(const pb::Descriptor& msg, const Json& in) {
     }
   }
   return out;
-}
-
-// Every double of the message, named by its JSON path, must be finite.
-void CheckFinite(const pb::Message& m, const std::string& prefix) {
-  const pb::Descriptor& d = *m.GetDescriptor();
-  const pb::Reflection& r = *m.GetReflection();
-  for (int i = 0; i < d.field_count(); ++i) {
-    const pb::FieldDescriptor& f = *d.field(i);
-    const std::string name = Join(prefix, f.name());
-    if (f.is_repeated()) {
-      const int n = r.FieldSize(m, &f);
-      for (int j = 0; j < n; ++j) {
-        const std::string item = name + "[" + std::to_string(j) + "]";
-        if (f.cpp_type() == pb::FieldDescriptor::CPPTYPE_DOUBLE &&
-            !std::isfinite(r.GetRepeatedDouble(m, &f, j))) {
-          Fail(item, "must be a finite number");
-        }
-        if (f.cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
-          CheckFinite(r.GetRepeatedMessage(m, &f, j), item);
-        }
-      }
-    } else if (f.cpp_type() == pb::FieldDescriptor::CPPTYPE_DOUBLE) {
-      if (!std::isfinite(r.GetDouble(m, &f))) Fail(name, "must be a finite number");
-    } else if (f.cpp_type() == pb::FieldDescriptor::CPPTYPE_MESSAGE) {
-      if (r.HasField(m, &f)) CheckFinite(r.GetMessage(m, &f), name);
-    }
-  }
-}
-
-// Builds a world, turning its std::invalid_argument ("field ...",
-// "field: ...", either perhaps already prefixed "<prefix>.") into a
-// ConfigError on "<prefix>.field".
-template <typename W, typename P>
-std::unique_ptr<World> Construct(const P& params, const std::string& prefix,
-                                 const pb::Descriptor& schema) {
-  try {
-    return std::make_unique<W>(params);
-  } catch (const std::exception& e) {
-    std::string message = e.what();
-    if (message.starts_with(prefix + ".")) message.erase(0, prefix.size() + 1);
-    const auto end = message.find_first_of(": ");
-    const std::string head = message.substr(0, end);
-    if (end != std::string::npos && schema.FindFieldByName(head) != nullptr) {
-      std::string reason = message.substr(end);
-      while (!reason.empty() && (reason.front() == ':' || reason.front() == ' ')) {
-        reason.erase(0, 1);
-      }
-      Fail(prefix + "." + head, reason);
-    }
-    Fail(prefix, message);
-  }
 }
 
 std::string ReadFile(const std::filesystem::path& file) {
@@ -428,60 +384,161 @@ void ApplyOverride(Json& root, const std::string& override_text) {
   (*node)[keys.back()] = std::move(parsed);
 }
 
+// ---------------------------------------------------------------------------
+// The structs to the proto (Put: every field) and back (Take: the fields
+// present; the others keep the structs' defaults).
+
+void Put(const ToyRoomParams& q, config::ToyRoom& t) {
+  t.set_unlearnable_share(q.unlearnable_share);
+  t.set_max_distance(q.max_distance);
+  t.set_step_length(q.step_length);
+  t.set_turn_angle(q.turn_angle);
+  t.set_sensor_noise(q.sensor_noise);
+}
+
+void Put(const PlaygroundParams& q, config::Playground& g) {
+  g.set_bitable_pan(q.bitable_pan);
+  g.set_bitable_tilt(q.bitable_tilt);
+  g.set_bashable_pan(q.bashable_pan);
+  g.set_bashable_tilt(q.bashable_tilt);
+  g.set_gaze_radius(q.gaze_radius);
+  g.set_bite_depth(q.bite_depth);
+  g.set_bite_tolerance(q.bite_tolerance);
+  g.set_bash_angle(q.bash_angle);
+  g.set_bash_tolerance(q.bash_tolerance);
+  g.set_bash_min_strength(q.bash_min_strength);
+  g.set_spontaneous_oscillation(q.spontaneous_oscillation);
+}
+
+void Put(const ExpertParams& q, config::Expert& x) {
+  x.set_kind(ToProto(q.kind));
+  x.set_k(q.k);
+  x.set_lwr_ridge(q.lwr_ridge);
+  x.set_monolithic(q.monolithic);
+}
+
+void Put(const PolicyParams& q, config::Policy& y) {
+  y.set_kind(ToProto(q.kind));
+  y.set_epsilon(q.epsilon);
+  y.set_candidates(q.candidates);
+  y.set_absolute_progress(q.absolute_progress);
+  y.set_progress_weight(q.progress_weight);
+  for (const double w : q.sensor_weights) y.add_sensor_weights(w);
+  y.set_global_memory(q.global_memory);
+  y.set_selection(ToProto(q.selection));
+  y.set_temperature(q.temperature);
+  y.set_stale_halflife(q.stale_halflife);
+}
+
+void Take(const config::ToyRoom& t, ToyRoomParams& q) {
+  if (t.has_unlearnable_share()) q.unlearnable_share = t.unlearnable_share();
+  if (t.has_max_distance()) q.max_distance = t.max_distance();
+  if (t.has_step_length()) q.step_length = t.step_length();
+  if (t.has_turn_angle()) q.turn_angle = t.turn_angle();
+  if (t.has_sensor_noise()) q.sensor_noise = t.sensor_noise();
+}
+
+void Take(const config::Playground& g, PlaygroundParams& q) {
+  if (g.has_bitable_pan()) q.bitable_pan = g.bitable_pan();
+  if (g.has_bitable_tilt()) q.bitable_tilt = g.bitable_tilt();
+  if (g.has_bashable_pan()) q.bashable_pan = g.bashable_pan();
+  if (g.has_bashable_tilt()) q.bashable_tilt = g.bashable_tilt();
+  if (g.has_gaze_radius()) q.gaze_radius = g.gaze_radius();
+  if (g.has_bite_depth()) q.bite_depth = g.bite_depth();
+  if (g.has_bite_tolerance()) q.bite_tolerance = g.bite_tolerance();
+  if (g.has_bash_angle()) q.bash_angle = g.bash_angle();
+  if (g.has_bash_tolerance()) q.bash_tolerance = g.bash_tolerance();
+  if (g.has_bash_min_strength()) q.bash_min_strength = g.bash_min_strength();
+  if (g.has_spontaneous_oscillation()) q.spontaneous_oscillation = g.spontaneous_oscillation();
+}
+
+void Take(const config::Expert& x, ExpertParams& q) {
+  FromProto(x.kind(), q.kind);
+  if (x.has_k()) q.k = static_cast<std::size_t>(x.k());
+  if (x.has_lwr_ridge()) q.lwr_ridge = x.lwr_ridge();
+  if (x.has_monolithic()) q.monolithic = x.monolithic();
+}
+
+void Take(const config::Regions& r, RegionParams& q) {
+  if (r.has_split_threshold()) q.split_threshold = static_cast<std::size_t>(r.split_threshold());
+  if (r.has_min_child_size()) q.min_child_size = static_cast<std::size_t>(r.min_child_size());
+}
+
+void Take(const config::Progress& g, ProgressParams& q) {
+  if (g.has_smoothing()) q.smoothing = static_cast<std::size_t>(g.smoothing());
+  if (g.has_window()) q.window = static_cast<std::size_t>(g.window());
+}
+
+void Take(const config::Policy& y, PolicyParams& q) {
+  FromProto(y.kind(), q.kind);
+  if (y.has_epsilon()) q.epsilon = y.epsilon();
+  if (y.has_candidates()) q.candidates = static_cast<std::size_t>(y.candidates());
+  if (y.has_absolute_progress()) q.absolute_progress = y.absolute_progress();
+  if (y.has_progress_weight()) q.progress_weight = y.progress_weight();
+  // A repeated field has no presence: an empty list keeps the default
+  // (which is empty too).
+  if (y.sensor_weights_size() > 0) {
+    q.sensor_weights.assign(y.sensor_weights().begin(), y.sensor_weights().end());
+  }
+  if (y.has_global_memory()) q.global_memory = static_cast<std::size_t>(y.global_memory());
+  FromProto(y.selection(), q.selection);
+  if (y.has_temperature()) q.temperature = y.temperature();
+  if (y.has_stale_halflife()) q.stale_halflife = static_cast<std::size_t>(y.stale_halflife());
+}
+
+// ---------------------------------------------------------------------------
+// Validation: each struct's own Invalid(), its fields prefixed with the
+// struct's JSON name.
+
+std::optional<ParamError> Within(const char* prefix, std::optional<ParamError> e) {
+  if (e) e->field = std::string(prefix) + "." + e->field;
+  return e;
+}
+
+// The top-level fields that belong to no struct.
+std::optional<ParamError> InvalidRun(const Experiment& e) {
+  if (!Known(e.world)) return ParamError{"world", UnknownValue(e.world)};
+  if (e.steps == 0) return ParamError{"steps", "must be at least 1"};
+  if (e.runs < 1 || e.runs > kMaxRuns) {
+    return ParamError{
+        "runs", "must be in [1, " + std::to_string(kMaxRuns) + "], got " + std::to_string(e.runs)};
+  }
+  if (e.output.empty()) return ParamError{"output", "must not be empty"};
+  return std::nullopt;
+}
+
 }  // namespace
 
 // ---------------------------------------------------------------------------
 
+std::string_view ToString(WorldKind world) {
+  switch (world) {
+    case WorldKind::kToyRoom:
+      return "toy_room";
+    case WorldKind::kPlayground:
+      return "playground";
+  }
+  return "unknown";
+}
+
+WorldKind ParseWorldKind(std::string_view name) {
+  if (name == ToString(WorldKind::kToyRoom)) return WorldKind::kToyRoom;
+  if (name == ToString(WorldKind::kPlayground)) return WorldKind::kPlayground;
+  Fail("world", "unknown world \"" + std::string(name) + "\" (expected toy_room or playground)");
+}
+
 config::ExperimentConfig ToProto(const Experiment& e) {
+  if (!Known(e.world)) Fail("world", UnknownValue(e.world));
   config::ExperimentConfig p;
-  p.set_world(e.world);
-  {
-    auto& t = *p.mutable_toy_room();
-    t.set_unlearnable_share(e.toy_room.unlearnable_share);
-    t.set_max_distance(e.toy_room.max_distance);
-    t.set_step_length(e.toy_room.step_length);
-    t.set_turn_angle(e.toy_room.turn_angle);
-    t.set_sensor_noise(e.toy_room.sensor_noise);
-  }
-  {
-    auto& g = *p.mutable_playground();
-    const PlaygroundParams& q = e.playground;
-    g.set_bitable_pan(q.bitable_pan);
-    g.set_bitable_tilt(q.bitable_tilt);
-    g.set_bashable_pan(q.bashable_pan);
-    g.set_bashable_tilt(q.bashable_tilt);
-    g.set_gaze_radius(q.gaze_radius);
-    g.set_bite_depth(q.bite_depth);
-    g.set_bite_tolerance(q.bite_tolerance);
-    g.set_bash_angle(q.bash_angle);
-    g.set_bash_tolerance(q.bash_tolerance);
-    g.set_bash_min_strength(q.bash_min_strength);
-    g.set_spontaneous_oscillation(q.spontaneous_oscillation);
-  }
-  {
-    auto& x = *p.mutable_expert();
-    x.set_kind(ToProto(e.expert.kind));
-    x.set_k(e.expert.k);
-    x.set_lwr_ridge(e.expert.lwr_ridge);
-    x.set_monolithic(e.expert.monolithic);
-  }
+  p.set_world(std::string(ToString(e.world)));
+  Put(e.toy_room, *p.mutable_toy_room());
+  Put(e.playground, *p.mutable_playground());
+  Put(e.expert, *p.mutable_expert());
   p.mutable_regions()->set_split_threshold(e.regions.split_threshold);
   p.mutable_regions()->set_min_child_size(e.regions.min_child_size);
   p.mutable_progress()->set_smoothing(e.progress.smoothing);
   p.mutable_progress()->set_window(e.progress.window);
-  {
-    auto& y = *p.mutable_policy();
-    y.set_kind(ToProto(e.policy.kind));
-    y.set_epsilon(e.policy.epsilon);
-    y.set_candidates(e.policy.candidates);
-    y.set_absolute_progress(e.policy.absolute_progress);
-    y.set_progress_weight(e.policy.progress_weight);
-    for (const double w : e.policy.sensor_weights) y.add_sensor_weights(w);
-    y.set_global_memory(e.policy.global_memory);
-    y.set_selection(ToProto(e.policy.selection));
-    y.set_temperature(e.policy.temperature);
-    y.set_stale_halflife(e.policy.stale_halflife);
-  }
+  Put(e.policy, *p.mutable_policy());
   p.set_steps(e.steps);
   p.set_seed(e.seed);
   p.set_runs(e.runs);
@@ -492,76 +549,13 @@ config::ExperimentConfig ToProto(const Experiment& e) {
 
 Experiment FromProto(const config::ExperimentConfig& p) {
   Experiment e;
-  if (p.has_world()) e.world = p.world();
-  if (p.has_toy_room()) {
-    const auto& t = p.toy_room();
-    ToyRoomParams& q = e.toy_room;
-    if (t.has_unlearnable_share()) q.unlearnable_share = t.unlearnable_share();
-    if (t.has_max_distance()) q.max_distance = t.max_distance();
-    if (t.has_step_length()) q.step_length = t.step_length();
-    if (t.has_turn_angle()) q.turn_angle = t.turn_angle();
-    if (t.has_sensor_noise()) q.sensor_noise = t.sensor_noise();
-  }
-  if (p.has_playground()) {
-    const auto& g = p.playground();
-    PlaygroundParams& q = e.playground;
-    if (g.has_bitable_pan()) q.bitable_pan = g.bitable_pan();
-    if (g.has_bitable_tilt()) q.bitable_tilt = g.bitable_tilt();
-    if (g.has_bashable_pan()) q.bashable_pan = g.bashable_pan();
-    if (g.has_bashable_tilt()) q.bashable_tilt = g.bashable_tilt();
-    if (g.has_gaze_radius()) q.gaze_radius = g.gaze_radius();
-    if (g.has_bite_depth()) q.bite_depth = g.bite_depth();
-    if (g.has_bite_tolerance()) q.bite_tolerance = g.bite_tolerance();
-    if (g.has_bash_angle()) q.bash_angle = g.bash_angle();
-    if (g.has_bash_tolerance()) q.bash_tolerance = g.bash_tolerance();
-    if (g.has_bash_min_strength()) q.bash_min_strength = g.bash_min_strength();
-    if (g.has_spontaneous_oscillation()) {
-      q.spontaneous_oscillation = g.spontaneous_oscillation();
-    }
-  }
-  if (p.has_expert()) {
-    const auto& x = p.expert();
-    FromProto(x.kind(), e.expert.kind);
-    if (x.has_k()) e.expert.k = static_cast<std::size_t>(x.k());
-    if (x.has_lwr_ridge()) e.expert.lwr_ridge = x.lwr_ridge();
-    if (x.has_monolithic()) e.expert.monolithic = x.monolithic();
-  }
-  if (p.has_regions()) {
-    const auto& r = p.regions();
-    if (r.has_split_threshold()) {
-      e.regions.split_threshold = static_cast<std::size_t>(r.split_threshold());
-    }
-    if (r.has_min_child_size()) {
-      e.regions.min_child_size = static_cast<std::size_t>(r.min_child_size());
-    }
-  }
-  if (p.has_progress()) {
-    const auto& g = p.progress();
-    if (g.has_smoothing()) e.progress.smoothing = static_cast<std::size_t>(g.smoothing());
-    if (g.has_window()) e.progress.window = static_cast<std::size_t>(g.window());
-  }
-  if (p.has_policy()) {
-    const auto& y = p.policy();
-    PolicyParams& q = e.policy;
-    FromProto(y.kind(), q.kind);
-    if (y.has_epsilon()) q.epsilon = y.epsilon();
-    if (y.has_candidates()) q.candidates = static_cast<std::size_t>(y.candidates());
-    if (y.has_absolute_progress()) q.absolute_progress = y.absolute_progress();
-    if (y.has_progress_weight()) q.progress_weight = y.progress_weight();
-    // A repeated field has no presence: an empty list keeps the default
-    // (which is empty too).
-    if (y.sensor_weights_size() > 0) {
-      q.sensor_weights.assign(y.sensor_weights().begin(), y.sensor_weights().end());
-    }
-    if (y.has_global_memory()) {
-      q.global_memory = static_cast<std::size_t>(y.global_memory());
-    }
-    FromProto(y.selection(), q.selection);
-    if (y.has_temperature()) q.temperature = y.temperature();
-    if (y.has_stale_halflife()) {
-      q.stale_halflife = static_cast<std::size_t>(y.stale_halflife());
-    }
-  }
+  if (p.has_world()) e.world = ParseWorldKind(p.world());
+  if (p.has_toy_room()) Take(p.toy_room(), e.toy_room);
+  if (p.has_playground()) Take(p.playground(), e.playground);
+  if (p.has_expert()) Take(p.expert(), e.expert);
+  if (p.has_regions()) Take(p.regions(), e.regions);
+  if (p.has_progress()) Take(p.progress(), e.progress);
+  if (p.has_policy()) Take(p.policy(), e.policy);
   if (p.has_steps()) e.steps = p.steps();
   if (p.has_seed()) e.seed = p.seed();
   if (p.has_runs()) e.runs = p.runs();
@@ -570,72 +564,20 @@ Experiment FromProto(const config::ExperimentConfig& p) {
   return e;
 }
 
+std::optional<ParamError> Invalid(const Experiment& e) {
+  if (auto err = InvalidRun(e)) return err;
+  if (auto err = Within("expert", Invalid(e.expert))) return err;
+  if (auto err = Within("regions", Invalid(e.regions))) return err;
+  if (auto err = Within("progress", Invalid(e.progress))) return err;
+  if (auto err = Within("policy", Invalid(e.policy))) return err;
+  // Both worlds' parameters, whichever world runs.
+  if (auto err = Within("toy_room", Invalid(e.toy_room))) return err;
+  if (auto err = Within("playground", Invalid(e.playground))) return err;
+  return Within("policy", InvalidFor(e.policy, MakeWorld(e)->spec()));
+}
+
 void Validate(const Experiment& e) {
-  if (e.world != "toy_room" && e.world != "playground") {
-    Fail("world", "unknown world \"" + e.world + "\" (expected toy_room or playground)");
-  }
-  // Also refuses enum values outside the schema (a C++ caller's cast).
-  CheckFinite(ToProto(e), "");
-
-  if (e.steps == 0) Fail("steps", "must be at least 1");
-  if (e.runs < 1 || e.runs > kMaxRuns) {
-    Fail("runs", "must be in [1, " + std::to_string(kMaxRuns) + "], got " + std::to_string(e.runs));
-  }
-  if (e.output.empty()) Fail("output", "must not be empty");
-
-  if (e.expert.k < 1) Fail("expert.k", "must be at least 1");
-  if (e.expert.lwr_ridge < 0.0) Fail("expert.lwr_ridge", "must be >= 0");
-
-  const std::size_t t = e.regions.split_threshold;
-  if (t < 2) {
-    Fail("regions.split_threshold", "must be at least 2, got " + std::to_string(t));
-  }
-  if (e.regions.min_child_size < 1) Fail("regions.min_child_size", "must be at least 1");
-  // A region splits at T + 1 exemplars, and each side keeps min_child_size:
-  // 2 * min_child_size <= T + 1, written so that it cannot overflow.
-  if (e.regions.min_child_size > t / 2 + t % 2) {
-    Fail("regions.min_child_size",
-         "must be at most (split_threshold + 1) / 2 = " + std::to_string(t / 2 + t % 2) + ", got " +
-             std::to_string(e.regions.min_child_size));
-  }
-
-  if (e.progress.smoothing > kMaxSmoothing) {
-    Fail("progress.smoothing", "must be at most " + std::to_string(kMaxSmoothing) + ", got " +
-                                   std::to_string(e.progress.smoothing));
-  }
-  if (e.progress.window < 1 || e.progress.window > kMaxWindow) {
-    Fail("progress.window", "must be in [1, " + std::to_string(kMaxWindow) + "], got " +
-                                std::to_string(e.progress.window));
-  }
-
-  const PolicyParams& p = e.policy;
-  if (!(p.epsilon >= 0.0 && p.epsilon <= 1.0)) {
-    Fail("policy.epsilon", "must be in [0, 1], got " + Fmt(p.epsilon));
-  }
-  if (p.candidates < 1 || p.candidates > kMaxCandidates) {
-    Fail("policy.candidates", "must be in [1, " + std::to_string(kMaxCandidates) + "], got " +
-                                  std::to_string(p.candidates));
-  }
-  if (p.global_memory < 1) Fail("policy.global_memory", "must be at least 1");
-  if (!(p.temperature > 0.0)) {
-    Fail("policy.temperature", "must be > 0, got " + Fmt(p.temperature));
-  }
-  if (p.stale_halflife > kMaxStaleHalflife) {
-    Fail("policy.stale_halflife", "must be at most " + std::to_string(kMaxStaleHalflife) +
-                                      ", got " + std::to_string(p.stale_halflife));
-  }
-
-  // Both worlds' parameters are checked, whichever world runs.
-  const auto toy = Construct<ToyRoom>(e.toy_room, "toy_room", *config::ToyRoom::descriptor());
-  const auto playground =
-      Construct<Playground>(e.playground, "playground", *config::Playground::descriptor());
-  const World& world = e.world == "toy_room" ? *toy : *playground;
-  const std::size_t sensors = world.spec().sensor_dim();
-  if (!p.sensor_weights.empty() && p.sensor_weights.size() != sensors) {
-    Fail("policy.sensor_weights", "must be empty or hold one weight per sensor of " + e.world +
-                                      " (" + std::to_string(sensors) + "), got " +
-                                      std::to_string(p.sensor_weights.size()));
-  }
+  if (const auto err = Invalid(e)) Fail(err->field, err->reason);
 }
 
 Experiment ParseExperimentJson(std::string_view json) {
@@ -680,13 +622,17 @@ std::string ToJson(const Experiment& e) {
 }
 
 std::unique_ptr<World> MakeWorld(const Experiment& e) {
-  if (e.world == "toy_room") {
-    return Construct<ToyRoom>(e.toy_room, "toy_room", *config::ToyRoom::descriptor());
+  switch (e.world) {
+    case WorldKind::kToyRoom:
+      if (const auto err = Within("toy_room", Invalid(e.toy_room))) Fail(err->field, err->reason);
+      return std::make_unique<ToyRoom>(e.toy_room);
+    case WorldKind::kPlayground:
+      if (const auto err = Within("playground", Invalid(e.playground))) {
+        Fail(err->field, err->reason);
+      }
+      return std::make_unique<Playground>(e.playground);
   }
-  if (e.world == "playground") {
-    return Construct<Playground>(e.playground, "playground", *config::Playground::descriptor());
-  }
-  Fail("world", "unknown world \"" + e.world + "\" (expected toy_room or playground)");
+  Fail("world", UnknownValue(e.world));
 }
 
 }  // namespace iac

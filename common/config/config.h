@@ -66,10 +66,23 @@ inline bool operator==(const PlaygroundParams& a, const PlaygroundParams& b) {
          std::tie(a2, b2, c2, d2, e2, f2, g2, h2, i2, j2, k2);
 }
 
+// The simulated worlds a config can name.
+enum class WorldKind {
+  kToyRoom,     // "toy_room": paper §6 (common/worlds/toy_room.h)
+  kPlayground,  // "playground": paper §7 (common/worlds/playground.h)
+};
+
+// The world's name in the JSON config and in its WorldSpec: "toy_room" or
+// "playground" ("unknown" for a value outside the enum).
+std::string_view ToString(WorldKind world);
+// The world named `name`; throws ConfigError on "world" for any other name:
+// unknown world "<name>" (expected toy_room or playground).
+WorldKind ParseWorldKind(std::string_view name);
+
 // Everything one experiment needs: the world, the learner's parameters, and
 // how long, how often and where to run it.
 struct Experiment {
-  std::string world = "toy_room";  // "toy_room" or "playground"
+  WorldKind world = WorldKind::kToyRoom;
   ToyRoomParams toy_room;
   PlaygroundParams playground;
   ExpertParams expert;
@@ -115,10 +128,15 @@ Experiment ParseExperimentJson(std::string_view json);
 Experiment LoadExperiment(const std::optional<std::filesystem::path>& file,
                           const std::vector<std::string>& overrides);
 
-// Throws ConfigError naming the first field out of range (the ranges are in
-// docs/configuration.md). The world parameters are checked by constructing
-// both worlds; their std::invalid_argument comes back as a ConfigError whose
-// field is prefixed "toy_room." or "playground.".
+// The first field of `e` out of range, named by its JSON path
+// ("progress.smoothing"), or nothing; the ranges are in
+// docs/configuration.md. In order: world, steps, runs, output, then each
+// struct's own Invalid() (expert, regions, progress, policy, toy_room and
+// playground, both worlds whichever one runs), then whether
+// policy.sensor_weights fits the configured world.
+std::optional<ParamError> Invalid(const Experiment& e);
+
+// Throws ConfigError with Invalid(e)'s field and reason, if any.
 void Validate(const Experiment& e);
 
 // The full resolved config (every field, defaults included) as pretty JSON
@@ -129,12 +147,16 @@ std::string ToJson(const Experiment& e);
 
 // The proto of `e` with every field set, and back. FromProto applies only the
 // fields present (the others keep the structs' defaults) and throws
-// ConfigError on an enum value outside the schema; it does not Validate().
+// ConfigError on an enum value outside the schema or an unknown world name;
+// it does not Validate(). ToProto throws ConfigError on an enum value (world
+// included) outside the C++ enums.
 config::ExperimentConfig ToProto(const Experiment& e);
 Experiment FromProto(const config::ExperimentConfig& proto);
 
 // A fresh world of the configured kind with its parameters (not yet Reset).
-// Throws ConfigError if `e.world` is unknown or its parameters are refused.
+// Throws ConfigError if `e.world` is outside the enum or the world's
+// parameters are out of range (Invalid, on "toy_room.<field>" or
+// "playground.<field>").
 std::unique_ptr<World> MakeWorld(const Experiment& e);
 
 }  // namespace iac

@@ -1,2 +1,2 @@
-add_library(iac_core spec.cc rng.cc split.cc partition.cc progress.cc expert.cc policy.cc learner.cc)
+add_library(iac_core params.cc spec.cc rng.cc split.cc partition.cc progress.cc expert.cc policy.cc learner.cc)
 target_link_libraries(iac_core PUBLIC Eigen3::Eigen PRIVATE iac_warnings)

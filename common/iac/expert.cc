@@ -200,6 +200,7 @@ class LwrExpert final : public Expert {
 
 ExpertFactory::ExpertFactory(const ExpertParams& params, const WorldSpec& spec)
     : params_(params), metric_(spec) {
+  AssertValid(Invalid(params), "expert");
   for (const Channel& c : spec.sensors) {
     fallback_.push_back(static_cast<float>(0.5 * (c.lo + c.hi)));
     out_lo_.push_back(static_cast<float>(c.lo));

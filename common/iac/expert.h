@@ -56,6 +56,7 @@ class Expert {
 // Makes the experts of one learner; shares the metric and parameters.
 class ExpertFactory {
  public:
+  // `params` must be valid (Invalid(params) empty), else the process aborts.
   ExpertFactory(const ExpertParams& params, const WorldSpec& spec);
   std::unique_ptr<Expert> Make() const;
   const Metric& metric() const { return metric_; }

@@ -10,13 +10,7 @@ Learner::Learner(const WorldSpec& spec, const ExpertParams& expert, const Region
                  const ProgressParams& progress)
     : spec_(spec), region_params_(regions), experts_(expert, spec), assessor_(progress) {
   spec_.Validate();
-  if (regions.split_threshold < 2) {
-    throw std::invalid_argument("regions.split_threshold must be at least 2");
-  }
-  if (regions.min_child_size < 1 || 2 * regions.min_child_size > regions.split_threshold + 1) {
-    throw std::invalid_argument("regions.min_child_size must be in [1, (split_threshold + 1) / 2]");
-  }
-  if (expert.k < 1) throw std::invalid_argument("expert.k must be at least 1");
+  AssertValid(Invalid(regions), "regions");  // expert and progress: in their own constructors
   regions_.emplace_back();
   regions_[0].block = ExemplarBlock(spec_.sm_dim(), spec_.sensor_dim());
   regions_[0].expert = experts_.Make();

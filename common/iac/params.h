@@ -1,12 +1,36 @@
 // The parameters of the IAC core, as plain structs with the paper's defaults.
-// The experiment configuration (common/config) fills them from JSON.
+// The experiment configuration (common/config) fills them from JSON and
+// checks each with its Invalid() below, once; the constructors that take them
+// only assert (AssertValid). docs/configuration.md lists the ranges.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace iac {
+
+// A parameter out of range: the field's name within its struct (the JSON
+// name, "split_threshold" or "sensor_weights[1]") and why, in the words of
+// the config's errors ("must be at least 2, got 1").
+struct ParamError {
+  std::string field;
+  std::string reason;
+};
+
+// Aborts the process with "iac: invalid <what>.<field>: <reason>" on stderr
+// when `error` holds a value, in every build type. The constructors call it
+// on parameters that the config (or the caller) must already have checked.
+void AssertValid(const std::optional<ParamError>& error, const char* what);
+
+// "must be a finite number" for a NaN or an infinity, else nothing: the
+// first check of every double parameter.
+std::optional<ParamError> NonFinite(const std::string& field, double value);
+
+// %.9g: how a double is written in a ParamError's reason.
+std::string FormatParam(double value);
 
 // The expert of each region (paper §4.4).
 enum class ExpertKind {
@@ -26,6 +50,10 @@ struct ExpertParams {
   bool monolithic = false;
 };
 
+// The first field of `p` out of range (kind outside the enum, k < 1,
+// lwr_ridge < 0 or not finite), or nothing.
+std::optional<ParamError> Invalid(const ExpertParams& p);
+
 // The region tree (paper §4.3).
 struct RegionParams {
   // Criterion C1: a region splits when it holds more than T exemplars.
@@ -34,6 +62,10 @@ struct RegionParams {
   std::size_t min_child_size = 1;
 };
 
+// The first field of `p` out of range (split_threshold < 2, min_child_size
+// outside [1, (split_threshold + 1) / 2]), or nothing.
+std::optional<ParamError> Invalid(const RegionParams& p);
+
 // Learning progress in each region (paper §4.5).
 struct ProgressParams {
   // θ: errors averaged in each mean are the last θ+1.
@@ -41,6 +73,14 @@ struct ProgressParams {
   // τ: the older mean ends τ errors before the newer one.
   std::size_t window = 15;
 };
+
+// The ranges of ProgressParams, which bound the error lists' memory.
+inline constexpr std::size_t kMaxSmoothing = 100000;
+inline constexpr std::size_t kMaxWindow = 100000;
+
+// The first field of `p` out of range (smoothing above kMaxSmoothing, window
+// outside [1, kMaxWindow]), or nothing.
+std::optional<ParamError> Invalid(const ProgressParams& p);
 
 // How the next action is chosen (paper §4.6, §6.5, §3).
 enum class PolicyKind {
@@ -81,5 +121,16 @@ struct PolicyParams {
   // age = steps since the policy last chose an action in it. 0 = off (paper).
   std::size_t stale_halflife = 0;
 };
+
+// The ranges of PolicyParams.
+inline constexpr std::size_t kMaxCandidates = 1000000;
+inline constexpr std::size_t kMaxStaleHalflife = 100000000;
+
+// The first field of `p` out of range, or nothing: kind or selection
+// outside its enum, then a double not finite, then epsilon outside [0, 1],
+// candidates outside [1, kMaxCandidates], global_memory < 1, temperature
+// <= 0, stale_halflife above kMaxStaleHalflife. Whether
+// sensor_weights fits a world is InvalidFor in common/iac/policy.h.
+std::optional<ParamError> Invalid(const PolicyParams& p);
 
 }  // namespace iac

@@ -7,6 +7,14 @@
 
 namespace iac {
 
+std::optional<ParamError> InvalidFor(const PolicyParams& p, const WorldSpec& spec) {
+  const std::size_t sensors = spec.sensor_dim();
+  if (p.sensor_weights.empty() || p.sensor_weights.size() == sensors) return std::nullopt;
+  return ParamError{"sensor_weights", "must be empty or hold one weight per sensor of " +
+                                          spec.name + " (" + std::to_string(sensors) + "), got " +
+                                          std::to_string(p.sensor_weights.size())};
+}
+
 Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const WorldSpec& spec,
                std::uint64_t seed)
     : params_(params),
@@ -15,19 +23,12 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
       sampler_(spec),
       metric_(spec),
       global_errors_(progress.smoothing, progress.window) {
+  AssertValid(Invalid(params), "policy");
+  AssertValid(Invalid(progress), "progress");
   spec_.Validate();
-  if (!(params.epsilon >= 0.0 && params.epsilon <= 1.0)) {
-    throw std::invalid_argument("policy.epsilon must be in [0, 1]");
+  if (const auto e = InvalidFor(params, spec)) {
+    throw std::invalid_argument("policy." + e->field + ": " + e->reason);
   }
-  if (params.candidates < 1) throw std::invalid_argument("policy.candidates must be at least 1");
-  if (!params.sensor_weights.empty() && params.sensor_weights.size() != spec.sensor_dim()) {
-    throw std::invalid_argument(
-        "policy.sensor_weights has " + std::to_string(params.sensor_weights.size()) +
-        " weights, the world has " + std::to_string(spec.sensor_dim()) + " sensors");
-  }
-  if (params.global_memory < 1)
-    throw std::invalid_argument("policy.global_memory must be at least 1");
-  if (!(params.temperature > 0.0)) throw std::invalid_argument("policy.temperature must be > 0");
   plain_progress_ = params.kind == PolicyKind::kIac && !params.absolute_progress &&
                     params.progress_weight == 1.0 && params.sensor_weights.empty();
   candidate_.resize(spec.sm_dim());
@@ -97,63 +98,59 @@ double Policy::GlobalValue(std::span<const float> sm) const {
   return global_errors_.mean_error() - expected;
 }
 
-void Policy::Choose(const Partition& partition, const ProgressTable& values,
-                    std::span<const float> s, Decision& out) {
-  spec_.CheckSensors(s);
-  const std::size_t md = spec_.motor_dim();
-  out.action.resize(md);
-  std::copy(s.begin(), s.end(), candidate_.begin() + static_cast<std::ptrdiff_t>(md));
-  const std::span<float> m(candidate_.data(), md);
+double Policy::CandidateValue(const ProgressTable& values, RegionId region, bool stale) {
+  double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
+                                                         : Value(values.at(region));
+  if (stale) v *= StaleFactor(region);
+  return v;
+}
 
-  ++clock_;
-  const bool stale = params_.stale_halflife > 0 && params_.kind != PolicyKind::kGlobalProgress &&
-                     params_.kind != PolicyKind::kRandom;
-  const bool random = params_.kind == PolicyKind::kRandom || rng_.Bernoulli(params_.epsilon);
-  if (random) {
+void Policy::ChooseRandom(const Partition& partition, bool stale, Decision& out) {
+  const std::span<float> m(candidate_.data(), spec_.motor_dim());
+  sampler_.Sample(rng_, m);
+  std::copy(m.begin(), m.end(), out.action.begin());
+  out.greedy = false;
+  out.region = partition.Locate(candidate_);
+  out.expected_reward = 0.0;
+  if (stale) {
+    StaleFactor(out.region);
+    last_visit_[out.region] = clock_;
+  }
+}
+
+void Policy::ChooseByRule(const Partition& partition, const ProgressTable& values, bool stale,
+                          Decision& out) {
+  const std::size_t md = spec_.motor_dim();
+  const std::span<float> m(candidate_.data(), md);
+  const std::size_t k = params_.candidates;
+  all_motors_.resize(k * md);
+  all_values_.resize(k);
+  all_regions_.resize(k);
+  for (std::size_t c = 0; c < k; ++c) {
     sampler_.Sample(rng_, m);
-    std::copy(m.begin(), m.end(), out.action.begin());
-    out.greedy = false;
-    out.region = partition.Locate(candidate_);
-    out.expected_reward = 0.0;
-    if (stale) {
-      StaleFactor(out.region);
-      last_visit_[out.region] = clock_;
-    }
-    return;
+    const RegionId region = partition.Locate(candidate_);
+    all_values_[c] = CandidateValue(values, region, stale);
+    all_regions_[c] = region;
+    std::copy(m.begin(), m.end(), all_motors_.begin() + static_cast<std::ptrdiff_t>(c * md));
   }
-  if (params_.selection != SelectionRule::kArgmax) {
-    const std::size_t k = params_.candidates;
-    all_motors_.resize(k * md);
-    all_values_.resize(k);
-    all_regions_.resize(k);
-    for (std::size_t c = 0; c < k; ++c) {
-      sampler_.Sample(rng_, m);
-      const RegionId region = partition.Locate(candidate_);
-      double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
-                                                             : Value(values.at(region));
-      if (stale) v *= StaleFactor(region);
-      all_values_[c] = v;
-      all_regions_[c] = region;
-      std::copy(m.begin(), m.end(), all_motors_.begin() + static_cast<std::ptrdiff_t>(c * md));
-    }
-    const std::size_t pick = DrawIndex(all_values_, params_.selection, params_.temperature, rng_);
-    std::copy_n(all_motors_.begin() + static_cast<std::ptrdiff_t>(pick * md), md,
-                out.action.begin());
-    out.greedy = true;
-    out.region = all_regions_[pick];
-    out.expected_reward = all_values_[pick];
-    if (stale) last_visit_[out.region] = clock_;
-    return;
-  }
+  const std::size_t pick = DrawIndex(all_values_, params_.selection, params_.temperature, rng_);
+  std::copy_n(all_motors_.begin() + static_cast<std::ptrdiff_t>(pick * md), md, out.action.begin());
+  out.greedy = true;
+  out.region = all_regions_[pick];
+  out.expected_reward = all_values_[pick];
+  if (stale) last_visit_[out.region] = clock_;
+}
+
+void Policy::ChooseArgmax(const Partition& partition, const ProgressTable& values, bool stale,
+                          Decision& out) {
+  const std::span<float> m(candidate_.data(), spec_.motor_dim());
   double best_value = -std::numeric_limits<double>::infinity();
   RegionId best_region = 0;
   std::uint64_t ties = 0;
   for (std::size_t c = 0; c < params_.candidates; ++c) {
     sampler_.Sample(rng_, m);
     const RegionId region = partition.Locate(candidate_);
-    double v = params_.kind == PolicyKind::kGlobalProgress ? GlobalValue(candidate_)
-                                                           : Value(values.at(region));
-    if (stale) v *= StaleFactor(region);
+    const double v = CandidateValue(values, region, stale);
     // Ties are broken uniformly at random by reservoir sampling: the j-th
     // equal candidate replaces the kept one with probability 1/j.
     if (v > best_value) {
@@ -173,6 +170,26 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
   out.region = best_region;
   out.expected_reward = best_value;
   if (stale) last_visit_[out.region] = clock_;
+}
+
+void Policy::Choose(const Partition& partition, const ProgressTable& values,
+                    std::span<const float> s, Decision& out) {
+  spec_.CheckSensors(s);
+  const std::size_t md = spec_.motor_dim();
+  out.action.resize(md);
+  std::copy(s.begin(), s.end(), candidate_.begin() + static_cast<std::ptrdiff_t>(md));
+
+  ++clock_;
+  const bool stale = params_.stale_halflife > 0 && params_.kind != PolicyKind::kGlobalProgress &&
+                     params_.kind != PolicyKind::kRandom;
+  // RANDOM draws no ε coin.
+  if (params_.kind == PolicyKind::kRandom || rng_.Bernoulli(params_.epsilon)) {
+    ChooseRandom(partition, stale, out);
+  } else if (params_.selection != SelectionRule::kArgmax) {
+    ChooseByRule(partition, values, stale, out);
+  } else {
+    ChooseArgmax(partition, values, stale, out);
+  }
 }
 
 void Policy::Observe(std::span<const float> sm, double error) {

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -17,6 +18,10 @@
 
 namespace iac {
 
+// Whether `p.sensor_weights` fits the world of `spec`: empty, or one weight
+// per sensor. The error names "sensor_weights" and the world.
+std::optional<ParamError> InvalidFor(const PolicyParams& p, const WorldSpec& spec);
+
 // The action chosen for one step.
 struct Decision {
   std::vector<float> action;   // M(t)
@@ -27,8 +32,10 @@ struct Decision {
 
 class Policy {
  public:
-  // Draws from Rng(seed, 2), a stream of its own. Throws
-  // std::invalid_argument naming the field for a bad parameter.
+  // Draws from Rng(seed, 2), a stream of its own. `params` and `progress`
+  // must be valid (Invalid(), else the process aborts); throws
+  // std::invalid_argument "policy.sensor_weights: ..." if the sensor weights
+  // do not fit `spec` (InvalidFor), which may come from a robot at run time.
   Policy(const PolicyParams& params, const ProgressParams& progress, const WorldSpec& spec,
          std::uint64_t seed);
 
@@ -56,6 +63,19 @@ class Policy {
   // 2^(-age / stale_halflife) for region `id`; registers unseen regions.
   double StaleFactor(RegionId id);
   double GlobalValue(std::span<const float> sm) const;
+  // The value of the candidate in candidate_, which lies in `region`: its
+  // region's (or, for GLOBAL_PROGRESS, the global curve's), times the stale
+  // factor if `stale`.
+  double CandidateValue(const ProgressTable& values, RegionId region, bool stale);
+  // Choose's three ways, each writing `out` whole with S(t) already in
+  // candidate_: one uniform action (an ε step or RANDOM); K candidates and
+  // a draw by the non-argmax selection rule; K candidates and the argmax,
+  // ties at random. Each marks the chosen region visited if `stale`.
+  void ChooseRandom(const Partition& partition, bool stale, Decision& out);
+  void ChooseByRule(const Partition& partition, const ProgressTable& values, bool stale,
+                    Decision& out);
+  void ChooseArgmax(const Partition& partition, const ProgressTable& values, bool stale,
+                    Decision& out);
 
   PolicyParams params_;
   bool plain_progress_ = false;  // the paper's reward: the signed LP alone

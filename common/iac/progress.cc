@@ -72,6 +72,7 @@ std::vector<double> ErrorWindow::Tail() const {
 }
 
 ProgressAssessor::ProgressAssessor(const ProgressParams& params, RegionId root) : params_(params) {
+  AssertValid(Invalid(params), "progress");
   lists_.emplace(root, ErrorWindow(params.smoothing, params.window));
 }
 

@@ -77,6 +77,7 @@ class ProgressTable {
 // by both children at a split.
 class ProgressAssessor {
  public:
+  // `params` must be valid (Invalid(params) empty), else the process aborts.
   explicit ProgressAssessor(const ProgressParams& params, RegionId root = 0);
 
   // Records the error of a prediction made in `region`; returns its list.

@@ -3,7 +3,6 @@
 #include "common/worlds/playground.h"
 
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -15,47 +14,45 @@ constexpr std::size_t kPan = 0, kTilt = 1, kStrength = 2, kAngle = 3, kDepth = 4
 constexpr std::size_t kMotors = 5;
 constexpr float kOff = -1.0f;
 
-std::string Fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
-}
-
 [[noreturn]] void Fail(const std::string& what) { throw std::invalid_argument(what); }
 
-void CheckUnit(const char* field, double v) {
-  if (!(v >= 0.0 && v <= 1.0)) {
-    Fail(std::string("playground.") + field + " must be in [0, 1] (got " + Fmt(v) + ")");
+// One constant and the range it must lie in.
+struct Rule {
+  const char* field;
+  double value;
+  enum { kUnit, kPositive, kTolerance } range;
+};
+
+std::optional<ParamError> Broken(const Rule& r) {
+  if (auto e = NonFinite(r.field, r.value)) return e;
+  const double v = r.value;
+  const auto bad = [&](const char* rule) {
+    return ParamError{r.field, std::string("must be ") + rule + " (got " + FormatParam(v) + ")"};
+  };
+  switch (r.range) {
+    case Rule::kUnit:
+      if (!(v >= 0.0 && v <= 1.0)) return bad("in [0, 1]");
+      break;
+    case Rule::kPositive:
+      if (!(v > 0.0)) return bad("finite and > 0");
+      break;
+    case Rule::kTolerance:
+      if (!(v >= 0.0)) return bad("finite and >= 0");
+      break;
   }
+  return std::nullopt;
 }
 
-void CheckTolerance(const char* field, double v) {
-  if (!(std::isfinite(v) && v >= 0.0)) {
-    Fail(std::string("playground.") + field + " must be finite and >= 0 (got " + Fmt(v) + ")");
-  }
-}
-
-void CheckParams(const PlaygroundParams& p) {
-  CheckUnit("bitable_pan", p.bitable_pan);
-  CheckUnit("bitable_tilt", p.bitable_tilt);
-  CheckUnit("bashable_pan", p.bashable_pan);
-  CheckUnit("bashable_tilt", p.bashable_tilt);
-  if (!(std::isfinite(p.gaze_radius) && p.gaze_radius > 0.0)) {
-    Fail("playground.gaze_radius must be finite and > 0 (got " + Fmt(p.gaze_radius) + ")");
-  }
-  CheckUnit("bite_depth", p.bite_depth);
-  CheckTolerance("bite_tolerance", p.bite_tolerance);
-  CheckUnit("bash_angle", p.bash_angle);
-  CheckTolerance("bash_tolerance", p.bash_tolerance);
-  CheckUnit("bash_min_strength", p.bash_min_strength);
-  CheckUnit("spontaneous_oscillation", p.spontaneous_oscillation);
+// The objects' gaze discs must not overlap, so that a gaze sees one at most.
+std::optional<ParamError> Overlapping(const PlaygroundParams& p) {
   const double gap = std::hypot(p.bitable_pan - p.bashable_pan, p.bitable_tilt - p.bashable_tilt);
-  if (!(gap > 2.0 * p.gaze_radius)) {
-    Fail("playground.gaze_radius " + Fmt(p.gaze_radius) +
-         " makes the objects' gaze discs overlap: the objects are " + Fmt(gap) +
-         " apart, which must be more than 2 * gaze_radius (move bitable_pan/tilt or "
-         "bashable_pan/tilt, or shrink gaze_radius)");
-  }
+  if (gap > 2.0 * p.gaze_radius) return std::nullopt;
+  return ParamError{"gaze_radius", FormatParam(p.gaze_radius) +
+                                       " makes the objects' gaze discs overlap: the objects are " +
+                                       FormatParam(gap) +
+                                       " apart, which must be more than 2 * gaze_radius (move "
+                                       "bitable_pan/tilt or bashable_pan/tilt, or shrink "
+                                       "gaze_radius)"};
 }
 
 WorldSpec MakeSpec() {
@@ -82,8 +79,28 @@ void CheckSize(std::span<const float> m, const char* who) {
 
 }  // namespace
 
+std::optional<ParamError> Invalid(const PlaygroundParams& p) {
+  const Rule rules[] = {
+      {"bitable_pan", p.bitable_pan, Rule::kUnit},
+      {"bitable_tilt", p.bitable_tilt, Rule::kUnit},
+      {"bashable_pan", p.bashable_pan, Rule::kUnit},
+      {"bashable_tilt", p.bashable_tilt, Rule::kUnit},
+      {"gaze_radius", p.gaze_radius, Rule::kPositive},
+      {"bite_depth", p.bite_depth, Rule::kUnit},
+      {"bite_tolerance", p.bite_tolerance, Rule::kTolerance},
+      {"bash_angle", p.bash_angle, Rule::kUnit},
+      {"bash_tolerance", p.bash_tolerance, Rule::kTolerance},
+      {"bash_min_strength", p.bash_min_strength, Rule::kUnit},
+      {"spontaneous_oscillation", p.spontaneous_oscillation, Rule::kUnit},
+  };
+  for (const Rule& r : rules) {
+    if (auto e = Broken(r)) return e;
+  }
+  return Overlapping(p);
+}
+
 Playground::Playground(const PlaygroundParams& params) : params_(params) {
-  CheckParams(params_);
+  AssertValid(Invalid(params_), "playground");
   spec_ = MakeSpec();
   Reset(0);
 }

@@ -3,6 +3,9 @@
 // actions (§7.3). Our own simulator; docs/worlds.md gives the rules.
 #pragma once
 
+#include <optional>
+
+#include "common/iac/params.h"
 #include "common/iac/rng.h"
 #include "common/worlds/world.h"
 
@@ -28,12 +31,16 @@ struct PlaygroundParams {
   double spontaneous_oscillation = 0.02;
 };
 
+// The first constant of `p` out of range (docs/configuration.md), or nothing;
+// the last check is that the objects' gaze discs do not overlap.
+std::optional<ParamError> Invalid(const PlaygroundParams& p);
+
 class Playground final : public World {
  public:
   enum Kind { kLook = 0, kBite = 1, kBash = 2 };
   enum Gaze { kNoObject = 0, kBitable = 1, kBashable = 2 };
 
-  // Throws std::invalid_argument naming the field if a constant is out of range.
+  // `params` must be valid (Invalid(params) empty), else the process aborts.
   explicit Playground(const PlaygroundParams& params = {});
 
   const WorldSpec& spec() const override { return spec_; }

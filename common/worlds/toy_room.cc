@@ -4,40 +4,26 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace iac {
 namespace {
 
-std::string Fmt(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.9g", v);
-  return buf;
+// Every constant, each finite, in declaration order.
+std::optional<ParamError> NonFiniteParam(const ToyRoomParams& p) {
+  const auto& [u, d, s, t, n] = p;
+  for (const auto& [field, v] :
+       {std::pair{"unlearnable_share", u}, std::pair{"max_distance", d},
+        std::pair{"step_length", s}, std::pair{"turn_angle", t}, std::pair{"sensor_noise", n}}) {
+    if (auto e = NonFinite(field, v)) return e;
+  }
+  return std::nullopt;
 }
 
-[[noreturn]] void BadParam(const char* field, const char* rule, double value) {
-  throw std::invalid_argument(std::string("toy_room.") + field + " must be " + rule + " (got " +
-                              Fmt(value) + ")");
-}
-
-void CheckParams(const ToyRoomParams& p) {
-  if (!(p.unlearnable_share >= 0.0 && p.unlearnable_share < 1.0)) {
-    BadParam("unlearnable_share", "in [0, 1)", p.unlearnable_share);
-  }
-  if (!(std::isfinite(p.max_distance) && p.max_distance > 0.0)) {
-    BadParam("max_distance", "finite and > 0", p.max_distance);
-  }
-  if (!(std::isfinite(p.step_length) && p.step_length > 0.0)) {
-    BadParam("step_length", "finite and > 0", p.step_length);
-  }
-  if (!(std::isfinite(p.turn_angle) && p.turn_angle > 0.0)) {
-    BadParam("turn_angle", "finite and > 0", p.turn_angle);
-  }
-  if (!(std::isfinite(p.sensor_noise) && p.sensor_noise >= 0.0)) {
-    BadParam("sensor_noise", "finite and >= 0", p.sensor_noise);
-  }
+ParamError Bad(const char* field, const char* rule, double value) {
+  return {field, std::string("must be ") + rule + " (got " + FormatParam(value) + ")"};
 }
 
 WorldSpec MakeSpec(const ToyRoomParams& p) {
@@ -73,8 +59,20 @@ double ArcDistance(double v, double w, double d) {
 
 }  // namespace
 
+std::optional<ParamError> Invalid(const ToyRoomParams& p) {
+  if (auto e = NonFiniteParam(p)) return e;
+  if (!(p.unlearnable_share >= 0.0 && p.unlearnable_share < 1.0)) {
+    return Bad("unlearnable_share", "in [0, 1)", p.unlearnable_share);
+  }
+  if (!(p.max_distance > 0.0)) return Bad("max_distance", "finite and > 0", p.max_distance);
+  if (!(p.step_length > 0.0)) return Bad("step_length", "finite and > 0", p.step_length);
+  if (!(p.turn_angle > 0.0)) return Bad("turn_angle", "finite and > 0", p.turn_angle);
+  if (!(p.sensor_noise >= 0.0)) return Bad("sensor_noise", "finite and >= 0", p.sensor_noise);
+  return std::nullopt;
+}
+
 ToyRoom::ToyRoom(const ToyRoomParams& params) : params_(params) {
-  CheckParams(params_);
+  AssertValid(Invalid(params_), "toy_room");
   spec_ = MakeSpec(params_);
   Reset(0);
 }

@@ -3,6 +3,9 @@
 // three properties the paper names; docs/worlds.md gives the equations.
 #pragma once
 
+#include <optional>
+
+#include "common/iac/params.h"
 #include "common/iac/rng.h"
 #include "common/worlds/world.h"
 
@@ -24,9 +27,12 @@ struct ToyRoomParams {
   double sensor_noise = 0.01;
 };
 
+// The first constant of `p` out of range (docs/configuration.md), or nothing.
+std::optional<ParamError> Invalid(const ToyRoomParams& p);
+
 class ToyRoom final : public World {
  public:
-  // Throws std::invalid_argument naming the field if a constant is out of range.
+  // `params` must be valid (Invalid(params) empty), else the process aborts.
   explicit ToyRoom(const ToyRoomParams& params = {});
 
   const WorldSpec& spec() const override { return spec_; }

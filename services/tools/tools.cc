@@ -356,8 +356,8 @@ int ExportRunnerLayout(const std::string& file, const std::string& dir, std::ost
     std::unique_ptr<World> world;
     try {
       Experiment e = config.value_or(Experiment{});
-      if (!config) e.world = world_name;
-      if (e.world == world_name) world = MakeWorld(e);
+      if (!config) e.world = ParseWorldKind(world_name);
+      if (e.world == ParseWorldKind(world_name)) world = MakeWorld(e);
     } catch (const std::exception&) {
     }
     const std::vector<std::string> labels =

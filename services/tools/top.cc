@@ -201,7 +201,7 @@ int Top(const TopOptions& o, std::ostream& out) {
       v.world = std::string(dds::View(m.world));
       try {
         Experiment e;
-        e.world = v.world;
+        e.world = ParseWorldKind(v.world);
         v.sim = MakeWorld(e);
         const auto names = v.sim->LabelNames();
         v.label = names.empty() ? "" : names[0];

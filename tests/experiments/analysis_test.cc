@@ -273,7 +273,7 @@ TEST(RandomControlTest, RandomShowsNoPeaksAndNoShift) {
   // RANDOM in the playground: 15,000 steps, no peak on any curve, so no
   // measure holds; in the toy room: no focused window, no shift.
   Experiment e;
-  e.world = "playground";
+  e.world = WorldKind::kPlayground;
   e.steps = 15000;
   e.policy.kind = PolicyKind::kRandom;
   for (std::uint64_t seed : {1u, 2u, 3u}) {

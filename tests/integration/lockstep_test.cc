@@ -45,7 +45,7 @@ TEST_F(StackTest, LockstepRunEqualsInProcessRun) {
 TEST_F(StackTest, PlaygroundLockstepRunEqualsInProcessRun) {
   // Tests that the playground, with its motor primitives switched off at -1,
   // runs over DDS exactly as in process, k-NN experts included.
-  config_.world = "playground";
+  config_.world = WorldKind::kPlayground;
   config_.steps = 1000;
   config_.expert.kind = ExpertKind::kKnn;
   config_.regions.split_threshold = 100;

@@ -24,7 +24,7 @@ void StackTest::SetUp() {
   UseLoopback();
   dir_ = TestDir();
   domain_ = TestDomain();
-  config_.world = "toy_room";
+  config_.world = WorldKind::kToyRoom;
   config_.seed = 11;
   config_.run_id = TestRunId();
 }

@@ -50,7 +50,7 @@ std::filesystem::path WriteTemp(const std::string& name, const std::string& text
 // An Experiment with every field away from its default.
 Experiment NonDefault() {
   Experiment e;
-  e.world = "playground";
+  e.world = WorldKind::kPlayground;
   e.toy_room = {0.25, 2.0, 0.125, 1.0, 0.03};
   e.playground = {0.2, 0.35, 0.8, 0.25, 0.1, 0.5, 0.1, 0.45, 0.2, 0.6, 0.05};
   e.expert = {ExpertKind::kLwr, 7, 1e-3, true};
@@ -78,7 +78,7 @@ Experiment NonDefault() {
 TEST(ConfigTest, EmptyObjectGivesTheStructDefaults) {
   const Experiment e = ParseExperimentJson("{}");
   EXPECT_EQ(e, Experiment{});
-  EXPECT_EQ(e.world, "toy_room");
+  EXPECT_EQ(e.world, WorldKind::kToyRoom);
   EXPECT_EQ(e.toy_room, ToyRoomParams{});
   EXPECT_EQ(e.playground, PlaygroundParams{});
   EXPECT_EQ(e.expert, ExpertParams{});
@@ -311,7 +311,7 @@ TEST(ConfigTest, OverridesApplyOntoDefaults) {
       LoadExperiment(std::nullopt, {"policy.epsilon=0.1", "world=playground", "expert.kind=KNN"});
   Experiment want;
   want.policy.epsilon = 0.1;
-  want.world = "playground";
+  want.world = WorldKind::kPlayground;
   want.expert.kind = ExpertKind::kKnn;
   EXPECT_EQ(e, want);
 }
@@ -328,7 +328,7 @@ TEST(ConfigTest, OverridesApplyOntoTheFile) {
   EXPECT_EQ(e.policy.epsilon, 0.05);
   EXPECT_EQ(e.policy.candidates, 50u);
   EXPECT_EQ(e.steps, 20u);
-  EXPECT_EQ(e.world, "playground");
+  EXPECT_EQ(e.world, WorldKind::kPlayground);
   EXPECT_EQ(e.policy.sensor_weights, (std::vector<double>{0, 1, 0.5}));
   EXPECT_TRUE(e.expert.monolithic);
   EXPECT_EQ(e.run_id, "42");  // a string field takes the text, even if numeric
@@ -387,13 +387,92 @@ TEST(ConfigTest, MakeWorldBuildsTheConfiguredWorld) {
   EXPECT_EQ(toy->spec().name, "toy_room");
   EXPECT_EQ(toy->spec().sensor_dim(), 1u);
   EXPECT_EQ(toy->spec().sensors.at(0).hi, 2.0);
-  e.world = "playground";
+  e.world = WorldKind::kPlayground;
   const auto playground = MakeWorld(e);
   EXPECT_EQ(playground->spec().name, "playground");
   EXPECT_EQ(playground->spec().sensor_dim(), 3u);
   EXPECT_EQ(playground->spec().motor_dim(), 5u);
-  e.world = "mars";
+  e.world = static_cast<WorldKind>(7);
   EXPECT_THROW(MakeWorld(e), ConfigError);
+  e.world = WorldKind::kToyRoom;
+  e.toy_room.max_distance = 0.0;
+  try {
+    MakeWorld(e);
+    ADD_FAILURE() << "a toy room with max_distance 0 was built";
+  } catch (const ConfigError& err) {
+    EXPECT_EQ(err.field(), "toy_room.max_distance");
+  }
+}
+
+// Tests that the world's names round-trip through the enum, and that any
+// other name, or a value outside the enum, is refused on "world".
+TEST(ConfigTest, WorldKindIsNamedOnlyAtTheEdges) {
+  for (const WorldKind w : {WorldKind::kToyRoom, WorldKind::kPlayground}) {
+    EXPECT_EQ(ParseWorldKind(ToString(w)), w);
+    EXPECT_EQ(MakeWorld([w] {
+                Experiment e;
+                e.world = w;
+                return e;
+              }())
+                  ->spec()
+                  .name,
+              ToString(w));
+  }
+  EXPECT_EQ(ToString(WorldKind::kToyRoom), "toy_room");
+  EXPECT_EQ(ToString(WorldKind::kPlayground), "playground");
+  try {
+    ParseWorldKind("Toy_Room");
+    ADD_FAILURE() << "a misspelt world was accepted";
+  } catch (const ConfigError& e) {
+    EXPECT_EQ(e.field(), "world");
+    EXPECT_STREQ(e.what(), "world: unknown world \"Toy_Room\" (expected toy_room or playground)");
+  }
+  Experiment e;
+  e.world = static_cast<WorldKind>(9);
+  EXPECT_EQ(ToString(e.world), "unknown");
+  ASSERT_TRUE(Invalid(e));
+  EXPECT_EQ(Invalid(e)->field, "world");
+  EXPECT_THROW(ToJson(e), ConfigError);
+}
+
+// Tests that Invalid(Experiment) names the first bad field by its JSON path,
+// with each struct's reason, and that Validate throws exactly that.
+TEST(ConfigTest, InvalidNamesTheFirstBadFieldByItsPath) {
+  EXPECT_EQ(Invalid(Experiment{}), std::nullopt);
+  EXPECT_EQ(Invalid(NonDefault()), std::nullopt);
+  const auto what = [](const Experiment& e) -> std::string {
+    const auto err = Invalid(e);
+    return err ? err->field + ": " + err->reason : "";
+  };
+  Experiment e;
+  e.regions.split_threshold = 1;
+  EXPECT_EQ(what(e), "regions.split_threshold: must be at least 2, got 1");
+  e.steps = 0;  // the top-level fields come first
+  EXPECT_EQ(what(e), "steps: must be at least 1");
+  e = {};
+  e.toy_room.unlearnable_share = 1.2;
+  EXPECT_EQ(what(e), "toy_room.unlearnable_share: must be in [0, 1) (got 1.2)");
+  e.policy.epsilon = 2.0;  // the policy before the worlds
+  EXPECT_EQ(what(e), "policy.epsilon: must be in [0, 1], got 2");
+  e = {};
+  e.world = WorldKind::kPlayground;
+  e.playground.gaze_radius = 0.3;
+  EXPECT_THAT(what(e), HasSubstr("playground.gaze_radius: 0.3 makes the objects' gaze discs"));
+  e = {};
+  e.policy.sensor_weights = {1, 2, 3};
+  EXPECT_EQ(what(e),
+            "policy.sensor_weights: must be empty or hold one weight per sensor of toy_room (1), "
+            "got 3");
+  e.world = WorldKind::kPlayground;
+  EXPECT_EQ(what(e), "");
+  e.progress.window = 0;
+  try {
+    Validate(e);
+    ADD_FAILURE() << "window 0 was accepted";
+  } catch (const ConfigError& err) {
+    EXPECT_EQ(err.field(), "progress.window");
+    EXPECT_STREQ(err.what(), "progress.window: must be in [1, 100000], got 0");
+  }
 }
 
 }  // namespace

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 
 #include "common/iac/rng.h"
@@ -142,6 +143,45 @@ TEST_F(ExpertTest, EmptyRegionPredictsTheMiddleOfTheRanges) {
     EXPECT_EQ(out[0], 5.0f);
     EXPECT_EQ(out[1], 5.0f);
   }
+}
+
+// The field Invalid() names, or "" when it accepts.
+std::string BadField(const ExpertParams& p) {
+  const auto e = Invalid(p);
+  return e ? e->field : "";
+}
+
+// Tests that valid expert parameters pass and that each bad field is named
+// with the config's words.
+TEST(ExpertParamsTest, InvalidNamesTheBadField) {
+  EXPECT_EQ(Invalid(ExpertParams{}), std::nullopt);
+  ExpertParams p;
+  p.kind = ExpertKind::kLwr;
+  p.k = 1;
+  p.lwr_ridge = 0.0;
+  EXPECT_EQ(Invalid(p), std::nullopt);
+  p = {};
+  p.kind = static_cast<ExpertKind>(9);
+  EXPECT_EQ(BadField(p), "kind");
+  EXPECT_EQ(Invalid(p)->reason, "unknown value 9");
+  p = {};
+  p.k = 0;
+  EXPECT_EQ(BadField(p), "k");
+  EXPECT_EQ(Invalid(p)->reason, "must be at least 1");
+  p = {};
+  p.lwr_ridge = -1e-9;
+  EXPECT_EQ(BadField(p), "lwr_ridge");
+  EXPECT_EQ(Invalid(p)->reason, "must be >= 0");
+  p.lwr_ridge = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(Invalid(p)->reason, "must be a finite number");
+}
+
+// Tests that the factory asserts its parameters: it aborts, naming the field.
+TEST(ExpertParamsTest, FactoryAbortsOnInvalidParameters) {
+  ExpertParams p;
+  p.k = 0;
+  const WorldSpec spec = Spec(1, 1);
+  EXPECT_DEATH(ExpertFactory(p, spec), "invalid expert.k: must be at least 1");
 }
 
 }  // namespace

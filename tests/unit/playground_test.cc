@@ -420,7 +420,8 @@ TEST(PlaygroundTest, OffValueAcceptedOnlyAsOff) {
   EXPECT_NO_THROW(w.spec().CheckSensors(w.sensors()));
 }
 
-// Tests that each bad constant throws std::invalid_argument naming its field.
+// Tests that Invalid names each bad constant, with the config's words, and
+// that the constructor aborts on it.
 TEST(PlaygroundTest, BadParamsNameTheField) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
@@ -450,37 +451,46 @@ TEST(PlaygroundTest, BadParamsNameTheField) {
   for (const Case& c : cases) {
     PlaygroundParams p;
     p.*c.field = c.value;
-    try {
-      const Playground w(p);
-      ADD_FAILURE() << "no throw for " << c.name << " = " << c.value;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string("playground.") + c.name), std::string::npos)
-          << e.what();
+    const auto e = Invalid(p);
+    ASSERT_TRUE(e) << "accepted " << c.name << " = " << c.value;
+    EXPECT_EQ(e->field, c.name);
+    if (!std::isfinite(c.value)) {
+      EXPECT_EQ(e->reason, "must be a finite number");
     }
   }
+  PlaygroundParams p;
+  p.bite_depth = 1.5;
+  EXPECT_EQ(Invalid(p)->reason, "must be in [0, 1] (got 1.5)");
+  p = {};
+  p.gaze_radius = 0.0;
+  EXPECT_EQ(Invalid(p)->reason, "must be finite and > 0 (got 0)");
+  p = {};
+  p.bash_tolerance = -1.0;
+  EXPECT_EQ(Invalid(p)->reason, "must be finite and >= 0 (got -1)");
+  EXPECT_EQ(Invalid(PlaygroundParams{}), std::nullopt);
   PlaygroundParams ok;
   ok.bite_tolerance = 0.0;
   ok.bash_tolerance = 0.0;
   ok.spontaneous_oscillation = 1.0;
   ok.bash_min_strength = 0.0;
+  EXPECT_EQ(Invalid(ok), std::nullopt);
   EXPECT_NO_THROW(Playground{ok});
+  PlaygroundParams bad;
+  bad.bitable_tilt = 1.1;
+  EXPECT_DEATH(Playground{bad}, "invalid playground.bitable_tilt: must be in \\[0, 1\\]");
 }
 
 // Tests that overlapping gaze discs (objects at most 2 * gaze_radius apart) are refused with a
 // message naming gaze_radius.
 TEST(PlaygroundTest, OverlappingGazeDiscsRejected) {
   const auto message = [](const PlaygroundParams& p) -> std::string {
-    try {
-      const Playground w(p);
-    } catch (const std::invalid_argument& e) {
-      return e.what();
-    }
-    return "";
+    const auto e = Invalid(p);
+    return e ? e->field + ": " + e->reason : "";
   };
   PlaygroundParams wide;
   wide.gaze_radius = 0.25;  // objects are 0.5 apart: discs touch
   const std::string m1 = message(wide);
-  EXPECT_NE(m1.find("playground.gaze_radius"), std::string::npos) << m1;
+  EXPECT_EQ(m1.rfind("gaze_radius: 0.25 makes the objects' gaze discs overlap", 0), 0u) << m1;
   EXPECT_NE(m1.find("overlap"), std::string::npos) << m1;
   PlaygroundParams close;
   close.bashable_pan = 0.5;  // 0.25 apart, radius 0.15

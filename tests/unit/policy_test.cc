@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
+#include <string>
+
 namespace iac {
 namespace {
 
@@ -134,22 +138,97 @@ TEST_F(PolicyTest, GlobalProgressPrefersWhereErrorsWereLow) {
   EXPECT_EQ(right, 200);
 }
 
+// The field Invalid() names, or "" when it accepts; `reason` gets its words.
+std::string BadField(const PolicyParams& p, std::string* reason = nullptr) {
+  const auto e = Invalid(p);
+  if (e && reason) *reason = e->reason;
+  return e ? e->field : "";
+}
+
+// Tests that valid policy parameters pass, at the range ends too, and that
+// each bad field is named with the config's words.
+TEST(PolicyParamsTest, InvalidNamesTheBadField) {
+  EXPECT_EQ(BadField(PolicyParams{}), "");
+  PolicyParams p;
+  p.epsilon = 1.0;
+  p.candidates = kMaxCandidates;
+  p.stale_halflife = kMaxStaleHalflife;
+  p.sensor_weights = {-1.0, 2.0};
+  EXPECT_EQ(BadField(p), "");
+  p.epsilon = 0.0;
+  p.candidates = 1;
+  p.global_memory = 1;
+  EXPECT_EQ(BadField(p), "");
+  static constexpr double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    void (*set)(PolicyParams&);
+    const char* field;
+    const char* reason;
+  };
+  const Case cases[] = {
+      {[](PolicyParams& q) { q.kind = static_cast<PolicyKind>(7); }, "kind", "unknown value 7"},
+      {[](PolicyParams& q) { q.selection = static_cast<SelectionRule>(5); }, "selection",
+       "unknown value 5"},
+      {[](PolicyParams& q) { q.epsilon = 1.5; }, "epsilon", "must be in [0, 1], got 1.5"},
+      {[](PolicyParams& q) { q.epsilon = -0.01; }, "epsilon", "must be in [0, 1], got -0.01"},
+      {[](PolicyParams& q) { q.epsilon = std::nan(""); }, "epsilon", "must be a finite number"},
+      {[](PolicyParams& q) { q.progress_weight = -inf; }, "progress_weight",
+       "must be a finite number"},
+      {[](PolicyParams& q) {
+         q.sensor_weights = {0.0, std::nan("")};
+       },
+       "sensor_weights[1]", "must be a finite number"},
+      {[](PolicyParams& q) { q.candidates = 0; }, "candidates", "must be in [1, 1000000], got 0"},
+      {[](PolicyParams& q) { q.candidates = kMaxCandidates + 1; }, "candidates",
+       "must be in [1, 1000000], got 1000001"},
+      {[](PolicyParams& q) { q.global_memory = 0; }, "global_memory", "must be at least 1"},
+      {[](PolicyParams& q) { q.temperature = 0.0; }, "temperature", "must be > 0, got 0"},
+      {[](PolicyParams& q) { q.temperature = inf; }, "temperature", "must be a finite number"},
+      {[](PolicyParams& q) { q.stale_halflife = kMaxStaleHalflife + 1; }, "stale_halflife",
+       "must be at most 100000000, got 100000001"},
+  };
+  for (const Case& c : cases) {
+    PolicyParams q;
+    c.set(q);
+    std::string reason;
+    EXPECT_EQ(BadField(q, &reason), c.field);
+    EXPECT_EQ(reason, c.reason) << c.field;
+  }
+}
+
+// Tests that sensor_weights must be empty or hold one weight per sensor.
+TEST_F(PolicyTest, InvalidForChecksTheSensorWeightsAgainstTheWorld) {
+  PolicyParams p;
+  EXPECT_EQ(InvalidFor(p, spec_), std::nullopt);
+  p.sensor_weights = {0.5};
+  EXPECT_EQ(InvalidFor(p, spec_), std::nullopt);
+  p.sensor_weights = {1, 2};
+  const auto e = InvalidFor(p, spec_);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "sensor_weights");
+  EXPECT_EQ(e->reason, "must be empty or hold one weight per sensor of line (1), got 2");
+}
+
+// Tests that the constructor asserts its parameters (it aborts naming the
+// field) and throws for sensor weights that do not fit the world, which may
+// arrive from a robot at run time.
 TEST_F(PolicyTest, RefusesBadParameters) {
-  // Tests that ε outside [0, 1], zero candidates and a wrong number of
-  // sensor weights are refused, naming the field.
   PolicyParams p;
   p.epsilon = 1.5;
-  EXPECT_THROW(Policy(p, ProgressParams{}, spec_, 1), std::invalid_argument);
+  EXPECT_DEATH(Policy(p, ProgressParams{}, spec_, 1), "invalid policy.epsilon: must be in");
   p = PolicyParams{};
   p.candidates = 0;
-  EXPECT_THROW(Policy(p, ProgressParams{}, spec_, 1), std::invalid_argument);
+  EXPECT_DEATH(Policy(p, ProgressParams{}, spec_, 1), "invalid policy.candidates");
+  EXPECT_DEATH(Policy(PolicyParams{}, ProgressParams{25, 0}, spec_, 1), "invalid progress.window");
   p = PolicyParams{};
   p.sensor_weights = {1, 2};
   try {
     Policy(p, ProgressParams{}, spec_, 1);
     ADD_FAILURE();
   } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("sensor_weights"), std::string::npos);
+    EXPECT_STREQ(e.what(),
+                 "policy.sensor_weights: must be empty or hold one weight per sensor of line (1), "
+                 "got 2");
   }
 }
 

@@ -92,5 +92,30 @@ TEST(ProgressTest, ChildrenInheritTheParentsList) {
   EXPECT_THROW(a.Split(SplitEvent{.parent = 0, .left = 3, .right = 4}), std::invalid_argument);
 }
 
+// Tests that valid progress parameters pass, including the range ends, and
+// that each bad field is named with the config's words.
+TEST(ProgressParamsTest, InvalidNamesTheBadField) {
+  EXPECT_EQ(Invalid(ProgressParams{}), std::nullopt);
+  EXPECT_EQ(Invalid(ProgressParams{0, 1}), std::nullopt);
+  EXPECT_EQ(Invalid(ProgressParams{kMaxSmoothing, kMaxWindow}), std::nullopt);
+  auto e = Invalid(ProgressParams{kMaxSmoothing + 1, 15});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "smoothing");
+  EXPECT_EQ(e->reason, "must be at most 100000, got 100001");
+  e = Invalid(ProgressParams{25, 0});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "window");
+  EXPECT_EQ(e->reason, "must be in [1, 100000], got 0");
+  e = Invalid(ProgressParams{25, kMaxWindow + 1});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "window");
+}
+
+// Tests that the assessor asserts its parameters: it aborts, naming the field.
+TEST(ProgressParamsTest, AssessorAbortsOnInvalidParameters) {
+  EXPECT_DEATH(ProgressAssessor(ProgressParams{25, 0}),
+               "invalid progress.window: must be in \\[1, 100000\\], got 0");
+}
+
 }  // namespace
 }  // namespace iac

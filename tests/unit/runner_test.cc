@@ -41,7 +41,7 @@ TEST(RunnerTest, SameSeedAndConfigGiveTheSameTrace) {
     for (PolicyKind k :
          {PolicyKind::kIac, PolicyKind::kMax, PolicyKind::kRandom, PolicyKind::kGlobalProgress}) {
       Experiment c;
-      c.world = world;
+      c.world = ParseWorldKind(world);
       c.steps = 1200;
       c.policy.kind = k;
       const Capture a = RunOnce(c, 3), b = RunOnce(c, 3), other = RunOnce(c, 4);

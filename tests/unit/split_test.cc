@@ -6,6 +6,7 @@
 #include <limits>
 #include <set>
 
+#include "common/iac/params.h"
 #include "common/iac/rng.h"
 
 namespace iac {
@@ -152,6 +153,37 @@ TEST(SplitTest, NoCutWhenValuesAreEqualOrChildrenTooSmall) {
   }
   EXPECT_TRUE(FindBestCut(lopsided, 1, scratch).found);
   EXPECT_FALSE(FindBestCut(lopsided, 2, scratch).found);
+}
+
+// Tests that valid region parameters pass, at the bounds of min_child_size
+// too, and that each bad field is named with the config's words.
+TEST(RegionParamsTest, InvalidNamesTheBadField) {
+  EXPECT_EQ(Invalid(RegionParams{}), std::nullopt);
+  // T = 250: a splitting region holds 251, so each side can keep up to 125.
+  EXPECT_EQ(Invalid(RegionParams{250, 125}), std::nullopt);
+  EXPECT_EQ(Invalid(RegionParams{2, 1}), std::nullopt);
+  EXPECT_EQ(Invalid(RegionParams{3, 2}), std::nullopt);
+  auto e = Invalid(RegionParams{1, 1});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "split_threshold");
+  EXPECT_EQ(e->reason, "must be at least 2, got 1");
+  e = Invalid(RegionParams{250, 0});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "min_child_size");
+  EXPECT_EQ(e->reason, "must be at least 1");
+  e = Invalid(RegionParams{250, 126});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "min_child_size");
+  EXPECT_EQ(e->reason, "must be at most (split_threshold + 1) / 2 = 125, got 126");
+  e = Invalid(RegionParams{2, 2});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "min_child_size");
+  // No overflow at the largest values.
+  const std::size_t big = std::numeric_limits<std::size_t>::max();
+  e = Invalid(RegionParams{big, big});
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->field, "min_child_size");
+  EXPECT_EQ(Invalid(RegionParams{big, big / 2 + 1}), std::nullopt);
 }
 
 }  // namespace

@@ -413,7 +413,8 @@ TEST(ToyRoomTest, RangeEndsAccepted) {
   EXPECT_NO_THROW(Step(w, 1.0f, -1.0f, 1.0f));
 }
 
-// Tests that each bad constant throws std::invalid_argument naming its field.
+// Tests that Invalid names each bad constant, with the config's words, and
+// that the constructor aborts on it.
 TEST(ToyRoomTest, BadParamsNameTheField) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
@@ -440,18 +441,31 @@ TEST(ToyRoomTest, BadParamsNameTheField) {
   for (const Case& c : cases) {
     ToyRoomParams p;
     p.*c.field = c.value;
-    try {
-      const ToyRoom w(p);
-      ADD_FAILURE() << "no throw for " << c.name << " = " << c.value;
-    } catch (const std::invalid_argument& e) {
-      EXPECT_NE(std::string(e.what()).find(std::string("toy_room.") + c.name), std::string::npos)
-          << e.what();
+    const auto e = Invalid(p);
+    ASSERT_TRUE(e) << "accepted " << c.name << " = " << c.value;
+    EXPECT_EQ(e->field, c.name);
+    if (!std::isfinite(c.value)) {
+      EXPECT_EQ(e->reason, "must be a finite number");
     }
   }
+  ToyRoomParams p;
+  p.unlearnable_share = 1.2;
+  EXPECT_EQ(Invalid(p)->reason, "must be in [0, 1) (got 1.2)");
+  p = {};
+  p.max_distance = -1.0;
+  EXPECT_EQ(Invalid(p)->reason, "must be finite and > 0 (got -1)");
+  p = {};
+  p.sensor_noise = -0.01;
+  EXPECT_EQ(Invalid(p)->reason, "must be finite and >= 0 (got -0.01)");
+  EXPECT_EQ(Invalid(ToyRoomParams{}), std::nullopt);
   ToyRoomParams ok;
   ok.unlearnable_share = 0.0;
   ok.sensor_noise = 0.0;
+  EXPECT_EQ(Invalid(ok), std::nullopt);
   EXPECT_NO_THROW(ToyRoom{ok});
+  ToyRoomParams bad;
+  bad.step_length = 0.0;
+  EXPECT_DEATH(ToyRoom{bad}, "invalid toy_room.step_length: must be finite and > 0 \\(got 0\\)");
 }
 
 // Tests that the default zones put the borders at 1/3 and 2/3, agreeing with the paper's f1, f2,
