@@ -1,4 +1,4 @@
-# The experiment configuration (DESIGN §5): the protobuf schema and its JSON
+# The experiment configuration (docs/configuration.md): the protobuf schema and its JSON
 # reader, validator and writer. docs/configuration.md documents the fields.
 
 # The generated code, compiled apart: it does not pass iac_warnings' flags.

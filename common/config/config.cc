@@ -164,6 +164,20 @@ const pb::FieldDescriptor* FindField(const std::string& path) {
   return field;
 }
 
+// "unknown value "<got>" (expected one of A, B, C)" for protobuf's reason
+// `reason` about enum `type`, <got> being the first quoted text in it.
+std::string UnknownEnumValue(const pb::EnumDescriptor& type, const std::string& reason) {
+  std::string values;
+  for (int i = 1; i < type.value_count(); ++i) {
+    values += (i > 1 ? ", " : "") + type.value(i)->name();
+  }
+  const auto quoted = reason.find('"');
+  const auto end = quoted == std::string::npos ? quoted : reason.find('"', quoted + 1);
+  const std::string got = end == std::string::npos ? std::string("this value")
+                                                   : reason.substr(quoted, end - quoted + 1);
+  return "unknown value " + got + " (expected one of " + values + ")";
+}
+
 // Turns protobuf's JSON status message into a ConfigError naming the field.
 // Protobuf 3.21 writes "(a.b) c: Cannot find field." for an unknown field c of
 // a.b, "c: Cannot find field." at the top level, and "(a.b): invalid value ..."
@@ -206,15 +220,7 @@ const pb::FieldDescriptor* FindField(const std::string& path) {
     reason = "invalid JSON: " + reason;
   } else if (const auto* f = FindField(path);
              f != nullptr && f->type() == pb::FieldDescriptor::TYPE_ENUM) {
-    std::string values;
-    for (int i = 1; i < f->enum_type()->value_count(); ++i) {
-      values += (i > 1 ? ", " : "") + f->enum_type()->value(i)->name();
-    }
-    const auto quoted = reason.find('"');
-    const auto end = quoted == std::string::npos ? quoted : reason.find('"', quoted + 1);
-    const std::string got = end == std::string::npos ? std::string("this value")
-                                                     : reason.substr(quoted, end - quoted + 1);
-    reason = "unknown value " + got + " (expected one of " + values + ")";
+    reason = UnknownEnumValue(*f->enum_type(), reason);
   }
   Fail(path, reason);
 }

@@ -1,4 +1,4 @@
-// The experiment configuration (DESIGN §5 "Configuration"): one JSON document
+// The experiment configuration: one JSON document
 // whose schema is the protobuf message iac.config.ExperimentConfig
 // (common/config/experiment.proto), read with JsonStringToMessage and checked
 // here, so that the runner and every service refuse the same bad configs with
