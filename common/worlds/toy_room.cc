@@ -11,7 +11,8 @@
 namespace iac {
 namespace {
 
-// Every constant, each finite, in declaration order.
+// The first constant that is not finite. It binds every field, so that a new
+// field breaks the build here until it is checked.
 std::optional<ParamError> NonFiniteParam(const ToyRoomParams& p) {
   const auto& [u, d, s, t, n] = p;
   for (const auto& [field, v] :
