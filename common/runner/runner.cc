@@ -1,15 +1,13 @@
 #include "common/runner/runner.h"
 
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
-#include <mutex>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
-#include <thread>
+
+#include "common/runner/pool.h"
 
 namespace iac {
 
@@ -24,62 +22,98 @@ Runner::Runner(const Experiment& config, std::uint64_t seed) : config_(config), 
 
 Runner::~Runner() = default;
 
-RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
-  const WorldSpec& spec = world_->spec();
-  RunStats stats;
-  stats.seed = seed_;
-  stats.label_names = world_->LabelNames();
-  for (const Channel& c : spec.motors) stats.motor_names.push_back(c.name);
-  stats.label_counts.resize(stats.label_names.size());
+namespace {
 
-  std::vector<float> s(spec.sensor_dim()), s_next(spec.sensor_dim()), sm(spec.sm_dim());
-  std::vector<int> labels(stats.label_names.size());
+// The stats of a run before its first step: its seed, names and empty counts.
+RunStats StartStats(const World& world, std::uint64_t seed) {
+  RunStats stats;
+  stats.seed = seed;
+  stats.label_names = world.LabelNames();
+  for (const Channel& c : world.spec().motors) stats.motor_names.push_back(c.name);
+  stats.label_counts.resize(stats.label_names.size());
+  return stats;
+}
+
+// Counts each label's value of one step in window `w` of stats.label_counts
+// (negative values count as 0).
+void CountLabels(std::span<const int> labels, std::size_t w, RunStats& stats) {
+  for (std::size_t l = 0; l < labels.size(); ++l) {
+    auto& windows = stats.label_counts[l];
+    if (windows.size() <= w) windows.resize(w + 1);
+    auto& counts = windows[w];
+    const auto v = static_cast<std::size_t>(std::max(labels[l], 0));
+    if (counts.size() <= v) counts.resize(v + 1, 0);
+    ++counts[v];
+  }
+}
+
+// The mean of the errors of the last `window` of `steps` steps.
+class FinalError {
+ public:
+  FinalError(std::uint64_t steps, std::size_t window) : steps_(steps), window_(window) {}
+  void Add(std::uint64_t t, double error) {
+    if (t + window_ < steps_) return;
+    sum_ += error;
+    ++n_;
+  }
+  double Mean() const { return n_ ? sum_ / static_cast<double>(n_) : 0.0; }
+
+ private:
+  std::uint64_t steps_;
+  std::size_t window_;
+  double sum_ = 0.0;
+  std::uint64_t n_ = 0;
+};
+
+}  // namespace
+
+struct Runner::Buffers {
+  Buffers(const WorldSpec& spec, std::size_t label_count)
+      : s(spec.sensor_dim()), s_next(spec.sensor_dim()), sm(spec.sm_dim()), labels(label_count) {}
+  std::vector<float> s, s_next, sm;
+  std::vector<int> labels;
   Decision d;
+};
+
+LearnResult Runner::Step(std::uint64_t t, Buffers& b) {
+  const WorldSpec& spec = world_->spec();
+  const auto now = world_->sensors();
+  std::copy(now.begin(), now.end(), b.s.begin());
+  policy_->Choose(learner_->partition(), learner_->table(), b.s, b.d);
+  std::copy(b.d.action.begin(), b.d.action.end(), b.sm.begin());
+  std::copy(b.s.begin(), b.s.end(), b.sm.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
+  world_->Act(b.d.action);
+  const auto next = world_->sensors();
+  std::copy(next.begin(), next.end(), b.s_next.begin());
+  const LearnResult r = learner_->Learn(b.sm, b.s_next, t);
+  policy_->Observe(b.sm, r.error);
+  world_->Label(b.d.action, b.s_next, b.labels);
+  return r;
+}
+
+RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
+  RunStats stats = StartStats(*world_, seed_);
+  Buffers b(world_->spec(), stats.label_names.size());
   const std::uint64_t steps = config_.steps;
-  const std::size_t window = stats.window;
-  double error_sum = 0.0;
-  std::uint64_t error_n = 0;
+  FinalError final_error(steps, stats.window);
   const auto t0 = std::chrono::steady_clock::now();
   const bool evaluate = eval_period_ > 0 && evaluator_;
   if (evaluate) evaluator_(0, *learner_);
   for (std::uint64_t t = 0; t < steps; ++t) {
-    const auto now = world_->sensors();
-    std::copy(now.begin(), now.end(), s.begin());
-    policy_->Choose(learner_->partition(), learner_->table(), s, d);
-    std::copy(d.action.begin(), d.action.end(), sm.begin());
-    std::copy(s.begin(), s.end(), sm.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
-    world_->Act(d.action);
-    const auto next = world_->sensors();
-    std::copy(next.begin(), next.end(), s_next.begin());
-    const LearnResult r = learner_->Learn(sm, s_next, t);
-    policy_->Observe(sm, r.error);
-
-    world_->Label(d.action, s_next, labels);
-    const std::size_t w = static_cast<std::size_t>(t / window);
-    for (std::size_t l = 0; l < labels.size(); ++l) {
-      auto& windows = stats.label_counts[l];
-      if (windows.size() <= w) windows.resize(w + 1);
-      auto& counts = windows[w];
-      const auto v = static_cast<std::size_t>(std::max(labels[l], 0));
-      if (counts.size() <= v) counts.resize(v + 1, 0);
-      ++counts[v];
-    }
-    if (t + window >= steps) {
-      error_sum += r.error;
-      ++error_n;
-    }
+    const LearnResult r = Step(t, b);
+    CountLabels(b.labels, static_cast<std::size_t>(t / stats.window), stats);
+    final_error.Add(t, r.error);
     if (r.split) stats.splits.push_back(*r.split);
     if (sink) {
-      StepRow row{.step = t,
-                  .m = d.action,
-                  .s = s,
-                  .s_next = s_next,
-                  .region = r.region,
-                  .error = r.error,
-                  .progress = r.progress,
-                  .greedy = d.greedy,
-                  .labels = labels};
-      sink->OnStep(row);
+      sink->OnStep(StepRow{.step = t,
+                           .m = b.d.action,
+                           .s = b.s,
+                           .s_next = b.s_next,
+                           .region = r.region,
+                           .error = r.error,
+                           .progress = r.progress,
+                           .greedy = b.d.greedy,
+                           .labels = b.labels});
       if (r.split) sink->OnSplit(*r.split);
     }
     if (evaluate && (t + 1) % eval_period_ == 0) evaluator_(t + 1, *learner_);
@@ -88,7 +122,7 @@ RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
   stats.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   stats.steps = steps;
   stats.regions = learner_->partition().leaf_count();
-  stats.final_mean_error = error_n ? error_sum / static_cast<double>(error_n) : 0.0;
+  stats.final_mean_error = final_error.Mean();
   stats.memory_bytes = learner_->MemoryBytes();
   return stats;
 }
@@ -191,89 +225,61 @@ nlohmann::json StatsJson(const RunStats& stats, const WorldSpec& spec) {
 }  // namespace
 
 std::string SummaryJson(const Experiment& config, const RunStats& stats) {
-  const auto world = MakeWorld(config);
+  Experiment own = config;
+  own.seed = stats.seed;
+  own.runs = 1;
+  const auto world = MakeWorld(own);
   nlohmann::json j = StatsJson(stats, world->spec());
-  j["config"] = nlohmann::json::parse(ToJson(config));
+  j["config"] = nlohmann::json::parse(ToJson(own));
   return j.dump(2);
 }
+
+RunStats RunSeedToFolder(const Experiment& config, std::uint64_t seed,
+                         const std::filesystem::path& dir, bool write_trace,
+                         std::atomic<std::uint64_t>* progress) {
+  Runner runner(config, seed);
+  std::unique_ptr<CsvTraceWriter> sink;
+  if (write_trace) {
+    sink =
+        std::make_unique<CsvTraceWriter>(dir, runner.world().spec(), runner.world().LabelNames());
+  }
+  RunStats stats = runner.Run(sink.get(), progress);
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir / "summary.json") << SummaryJson(config, stats) << "\n";
+  return stats;
+}
+
+namespace {
+
+// The summary of a batch: its config and each run's summary (without config).
+void WriteBatchSummary(const Experiment& config, const std::vector<RunStats>& runs,
+                       const std::filesystem::path& file) {
+  const auto world = MakeWorld(config);
+  nlohmann::json j;
+  j["config"] = nlohmann::json::parse(ToJson(config));
+  j["runs"] = nlohmann::json::array();
+  for (const RunStats& s : runs) j["runs"].push_back(StatsJson(s, world->spec()));
+  std::ofstream(file) << j.dump(2) << "\n";
+}
+
+}  // namespace
 
 std::vector<RunStats> RunBatch(const Experiment& config, const std::filesystem::path& out,
                                unsigned threads, bool write_trace, bool show_progress) {
   Validate(config);
   const std::uint32_t runs = config.runs;
-  threads = std::max(1u, std::min<unsigned>(threads, runs));
   std::filesystem::create_directories(out);
   std::vector<RunStats> results(runs);
-  std::vector<std::string> errors(runs);
-  std::atomic<std::uint32_t> next{0};
-  std::atomic<std::uint64_t> done_steps{0};
-  std::atomic<std::uint32_t> done_runs{0};
+  const auto job = [&](std::uint32_t i, std::atomic<std::uint64_t>& steps) {
+    const std::uint64_t seed = config.seed + i;
+    const auto dir = runs == 1 ? out : out / ("seed_" + std::to_string(seed));
+    results[i] = RunSeedToFolder(config, seed, dir, write_trace, &steps);
+  };
+  const ProgressStyle style{.tag = "iac-run", .percent = true};
   const std::uint64_t total = static_cast<std::uint64_t>(runs) * config.steps;
-
-  auto dir_of = [&](std::uint64_t seed) {
-    return runs == 1 ? out : out / ("seed_" + std::to_string(seed));
-  };
-  auto worker = [&] {
-    for (;;) {
-      const std::uint32_t i = next.fetch_add(1);
-      if (i >= runs) return;
-      const std::uint64_t seed = config.seed + i;
-      try {
-        Runner runner(config, seed);
-        std::unique_ptr<CsvTraceWriter> sink;
-        if (write_trace) {
-          sink = std::make_unique<CsvTraceWriter>(dir_of(seed), runner.world().spec(),
-                                                  runner.world().LabelNames());
-        }
-        results[i] = runner.Run(sink.get(), &done_steps);
-        std::filesystem::create_directories(dir_of(seed));
-        std::ofstream(dir_of(seed) / "summary.json") << SummaryJson(config, results[i]) << "\n";
-      } catch (const std::exception& e) {
-        errors[i] = e.what();
-      }
-      done_runs.fetch_add(1);
-    }
-  };
-
-  std::vector<std::thread> pool;
-  for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
-  if (show_progress) {
-    const bool tty = isatty(STDERR_FILENO) != 0;
-    const auto t0 = std::chrono::steady_clock::now();
-    const auto period = std::chrono::milliseconds(tty ? 250 : 2000);
-    auto last = t0;
-    bool finished = false;
-    while (!finished) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      finished = done_runs.load() >= runs;
-      const auto now = std::chrono::steady_clock::now();
-      if (!finished && now - last < period) continue;
-      last = now;
-      const double secs = std::chrono::duration<double>(now - t0).count();
-      const std::uint64_t d = done_steps.load();
-      std::fprintf(stderr, "%s[iac-run] runs %u/%u  steps %llu/%llu (%.0f%%)  %.0f steps/s%s",
-                   tty ? "\r" : "", done_runs.load(), runs, static_cast<unsigned long long>(d),
-                   static_cast<unsigned long long>(total),
-                   total ? 100.0 * static_cast<double>(d) / static_cast<double>(total) : 100.0,
-                   secs > 0 ? static_cast<double>(d) / secs : 0.0, tty ? "" : "\n");
-    }
-    if (tty) std::fprintf(stderr, "\n");
-  }
-  for (auto& th : pool) th.join();
-  for (std::uint32_t i = 0; i < runs; ++i) {
-    if (!errors[i].empty()) {
-      throw std::runtime_error("run with seed " + std::to_string(config.seed + i) +
-                               " failed: " + errors[i]);
-    }
-  }
-  if (runs > 1) {
-    const auto world = MakeWorld(config);
-    nlohmann::json j;
-    j["config"] = nlohmann::json::parse(ToJson(config));
-    j["runs"] = nlohmann::json::array();
-    for (const RunStats& s : results) j["runs"].push_back(StatsJson(s, world->spec()));
-    std::ofstream(out / "summary.json") << j.dump(2) << "\n";
-  }
+  ThrowIfAnyFailed(RunJobs(runs, threads, total, job, show_progress ? &style : nullptr),
+                   config.seed);
+  if (runs > 1) WriteBatchSummary(config, results, out / "summary.json");
   return results;
 }
 

@@ -78,6 +78,12 @@ class Runner {
   World& world() { return *world_; }
 
  private:
+  struct Buffers;  // one step's vectors, reused from step to step
+
+  // Steps t: chooses and performs an action, learns from its consequence and
+  // labels it, leaving S(t), M(t), S(t+1) and the labels in `b`.
+  LearnResult Step(std::uint64_t t, Buffers& b);
+
   Experiment config_;
   std::uint64_t seed_;
   std::unique_ptr<World> world_;
@@ -103,12 +109,24 @@ class CsvTraceWriter final : public TraceSink {
 };
 
 // The summary of one run as JSON text (config, first split, time shares).
+// Its config is the run's own: `config` with seed = stats.seed and runs = 1,
+// so that it reproduces the run when given back to iac-run.
 std::string SummaryJson(const Experiment& config, const RunStats& stats);
+
+// Runs `seed` of `config` and writes its summary.json into `dir` (created if
+// missing), with trace.csv and splits.csv when `write_trace`. `progress`, if
+// given, is advanced once per step.
+RunStats RunSeedToFolder(const Experiment& config, std::uint64_t seed,
+                         const std::filesystem::path& dir, bool write_trace,
+                         std::atomic<std::uint64_t>* progress = nullptr);
 
 // Runs `runs` seeds (seed, seed+1, ...) on up to `threads` threads, each into
 // out/seed_<s>/ (or out/ itself for a single run), showing progress on stderr
-// when `show_progress`. Writes out/summary.json. Returns the stats in seed
-// order.
+// when `show_progress`. A batch of several runs also writes out/summary.json:
+// the batch's config and every run's summary, each with its own seed.
+// Returns the stats in seed order; each equals the run of its seed alone.
+// Throws ConfigError on an invalid config, std::runtime_error naming the
+// seed of a run that failed.
 std::vector<RunStats> RunBatch(const Experiment& config, const std::filesystem::path& out,
                                unsigned threads, bool write_trace, bool show_progress);
 

@@ -5,7 +5,13 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <sstream>
+#include <stdexcept>
+
+#include "common/runner/pool.h"
 
 namespace iac {
 namespace {
@@ -113,6 +119,116 @@ TEST(RunnerTest, BatchWritesTraceSplitsAndSummary) {
   }
   EXPECT_TRUE(std::filesystem::exists(dir / "summary.json"));
   std::filesystem::remove_all(dir);
+}
+
+std::string ReadFile(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// A run's summary.json without its timings (which are measurements).
+nlohmann::json SummaryWithoutTimes(const std::filesystem::path& p) {
+  nlohmann::json j = nlohmann::json::parse(ReadFile(p));
+  j.erase("seconds");
+  j.erase("steps_per_second");
+  return j;
+}
+
+TEST(RunnerTest, BatchRecordsEachRunsSeedAndEqualsItsSingleRun) {
+  // Tests a batch of 3 runs from seed 5: summary.json lists seeds 5, 6, 7
+  // under the batch's config; each run's own summary.json names its seed
+  // (and runs 1) in its config; each run's trace, splits, summary and stats
+  // equal those of the run of that seed alone.
+  Experiment c;
+  c.steps = 700;
+  c.seed = 5;
+  c.runs = 3;
+  const auto dir = std::filesystem::temp_directory_path() / "iac_runner_seed_test";
+  std::filesystem::remove_all(dir);
+  const auto batch = RunBatch(c, dir / "batch", 2, true, false);
+  ASSERT_EQ(batch.size(), 3u);
+  const auto summary = nlohmann::json::parse(ReadFile(dir / "batch" / "summary.json"));
+  EXPECT_EQ(summary["config"]["seed"], 5);
+  EXPECT_EQ(summary["config"]["runs"], 3);
+  ASSERT_EQ(summary["runs"].size(), 3u);
+  for (std::uint64_t i = 0; i < 3; ++i) {
+    const std::uint64_t seed = 5 + i;
+    EXPECT_EQ(summary["runs"][i]["seed"], seed);
+    Experiment one = c;
+    one.seed = seed;
+    one.runs = 1;
+    const auto single_dir = dir / ("single_" + std::to_string(seed));
+    const auto single = RunBatch(one, single_dir, 1, true, false);
+    ASSERT_EQ(single.size(), 1u);
+    const RunStats& a = batch[i];
+    const RunStats& b = single[0];
+    EXPECT_EQ(a.seed, seed);
+    EXPECT_EQ(b.seed, seed);
+    EXPECT_EQ(a.splits, b.splits);
+    EXPECT_EQ(a.regions, b.regions);
+    EXPECT_EQ(a.label_counts, b.label_counts);
+    EXPECT_EQ(a.final_mean_error, b.final_mean_error);
+    EXPECT_EQ(a.memory_bytes, b.memory_bytes);
+    const auto run_dir = dir / "batch" / ("seed_" + std::to_string(seed));
+    EXPECT_EQ(ReadFile(run_dir / "trace.csv"), ReadFile(single_dir / "trace.csv"));
+    EXPECT_EQ(ReadFile(run_dir / "splits.csv"), ReadFile(single_dir / "splits.csv"));
+    const auto own = SummaryWithoutTimes(run_dir / "summary.json");
+    EXPECT_EQ(own["seed"], seed);
+    EXPECT_EQ(own["config"]["seed"], seed);
+    EXPECT_EQ(own["config"]["runs"], 1);
+    EXPECT_EQ(own, SummaryWithoutTimes(single_dir / "summary.json"));
+  }
+  // Different seeds gave different runs (the comparison above can fail).
+  EXPECT_NE(ReadFile(dir / "batch" / "seed_5" / "trace.csv"),
+            ReadFile(dir / "batch" / "seed_6" / "trace.csv"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(PoolTest, RunsEveryIndexOnceAndKeepsEachError) {
+  // Tests RunJobs on 3 threads over 20 jobs: every index runs exactly once,
+  // and the jobs that throw (the multiples of 7) leave their message at their
+  // index, the others nothing; ThrowIfAnyFailed names the first one's seed.
+  std::mutex m;
+  std::multiset<std::uint32_t> seen;
+  const auto errors = RunJobs(
+      20, 3, 0,
+      [&](std::uint32_t i, std::atomic<std::uint64_t>& steps) {
+        {
+          std::lock_guard<std::mutex> lock(m);
+          seen.insert(i);
+        }
+        steps.fetch_add(i);
+        if (i % 7 == 0) throw std::runtime_error("job " + std::to_string(i));
+      },
+      nullptr);
+  ASSERT_EQ(errors.size(), 20u);
+  EXPECT_EQ(seen.size(), 20u);
+  for (std::uint32_t i = 0; i < 20; ++i) {
+    EXPECT_EQ(seen.count(i), 1u) << i;
+    EXPECT_EQ(errors[i], i % 7 == 0 ? "job " + std::to_string(i) : "") << i;
+  }
+  EXPECT_THROW(ThrowIfAnyFailed(errors, 10), std::runtime_error);
+  try {
+    ThrowIfAnyFailed(errors, 10);
+  } catch (const std::runtime_error& e) {
+    EXPECT_STREQ(e.what(), "run with seed 10 failed: job 0");
+  }
+  EXPECT_NO_THROW(ThrowIfAnyFailed(std::vector<std::string>(4), 1));
+}
+
+TEST(PoolTest, ProgressLineHandWorked) {
+  // Tests the progress line: 250 of 1000 steps in 0.5 s is 500 steps/s and
+  // 25 %; on a terminal the line starts with \r and has no newline.
+  const ProgressStyle with{.tag = "iac-run", .percent = true};
+  EXPECT_EQ(ProgressLine(with, false, 1, 4, 250, 1000, 0.5),
+            "[iac-run] runs 1/4  steps 250/1000 (25%)  500 steps/s\n");
+  const ProgressStyle without{.tag = "toy-room IAC"};
+  EXPECT_EQ(ProgressLine(without, true, 4, 4, 1000, 1000, 0.0),
+            "\r[toy-room IAC] runs 4/4  steps 1000/1000  0 steps/s");
+  EXPECT_EQ(ProgressLine(with, false, 0, 0, 0, 0, 1.0),
+            "[iac-run] runs 0/0  steps 0/0 (100%)  0 steps/s\n");
 }
 
 }  // namespace
