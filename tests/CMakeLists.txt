@@ -40,7 +40,9 @@ set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1
 # The experiments' measures and the study's selection rules (issue 5).
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
 iac_test(analysis_test SOURCES experiments/analysis_test.cc LIBS iac_analysis iac_runner)
+iac_test(experiments_test SOURCES experiments/experiments_test.cc LIBS iac_experiments)
 add_test(NAME experiment_smoke
          COMMAND ${PROJECT_SOURCE_DIR}/tests/experiments/experiment_smoke.sh
-                 $<TARGET_FILE:iac-experiment> ${PROJECT_SOURCE_DIR}/services/experiments/figures.py)
+                 $<TARGET_FILE:iac-experiment> ${PROJECT_SOURCE_DIR}/services/experiments/figures.py
+                 $<TARGET_FILE:iac-run>)
 set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)

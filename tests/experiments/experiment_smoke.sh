@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The experiment commands end to end at CI size: iac-experiment toy-room,
 # playground and study (one setting), analyse, and the figures when
-# /usr/bin/python3 has matplotlib (skipped otherwise). About 10 s.
+# /usr/bin/python3 has matplotlib (skipped otherwise); the exit codes of
+# iac-experiment and iac-run. About 10 s.
+#   experiment_smoke.sh IAC-EXPERIMENT FIGURES.PY IAC-RUN
 set -euo pipefail
-exe=$1 figures=$2
+exe=$1 figures=$2 run=$3
 out=$(mktemp -d)
 trap 'rm -rf "$out"' EXIT
 "$exe" toy-room --quick --runs 2 --steps 1500 -j 2 -o "$out/toy" >/dev/null
@@ -22,11 +24,34 @@ grep -q "eps=0.6" "$out/study/study.md" || { echo "study.md lacks the setting"; 
 [[ -s "$out/play/typical/table1.json" ]]
 "$exe" analyse "$out/toy/typical_IAC" >/dev/null
 [[ -s "$out/toy/typical_IAC/shift.json" ]]
-# Bad input gets an error naming the field.
-if "$exe" toy-room --quick -o "$out/bad" --set policy.temperature=0 2>"$out/err"; then
-  echo "a bad field was accepted"; exit 1
-fi
+# Bad input gets an error naming the field, and exit code 2.
+rc=0
+"$exe" toy-room --quick -o "$out/bad" --set policy.temperature=0 2>"$out/err" || rc=$?
+[[ $rc -eq 2 ]] || { echo "a bad field exited $rc, not 2"; exit 1; }
 grep -q "policy.temperature" "$out/err"
+# The exit codes: 0 for --help, 2 for a usage or configuration error, 1 for
+# a runtime failure.
+expect_exit() {
+  local want=$1 rc=0
+  shift
+  "$@" >/dev/null 2>&1 || rc=$?
+  [[ $rc -eq $want ]] || { echo "exit $rc, not $want: $*"; exit 1; }
+}
+: >"$out/a-file"
+expect_exit 0 "$exe" --help
+expect_exit 0 "$exe" toy-room --help
+expect_exit 2 "$exe" toy-room -o "$out/x" -c "$out/no-such-config.json"
+expect_exit 2 "$exe" toy-room -o "$out/x" --no-such-flag
+expect_exit 2 "$exe" playground -o "$out/x" --runs 1 --steps 100 --set no_such_field=1
+expect_exit 1 "$exe" analyse "$out/study"  # a folder without trace.csv
+expect_exit 1 "$exe" playground -o "$out/a-file/sub" --runs 1 --steps 100
+expect_exit 0 "$run" --help
+expect_exit 0 "$run" --steps 100 -q -o "$out/run"
+[[ -s "$out/run/trace.csv" ]] || { echo "iac-run wrote no trace"; exit 1; }
+expect_exit 2 "$run" -c "$out/no-such-config.json"
+expect_exit 2 "$run" --no-such-flag
+expect_exit 2 "$run" --steps 100 -q -o "$out/run" --set policy.epsilon=1.5
+expect_exit 1 "$run" --steps 100 -q -o "$out/a-file/sub"
 if /usr/bin/python3 -c "import matplotlib, numpy" 2>/dev/null; then
   /usr/bin/python3 "$figures" all "$out/toy" --out "$out/fig" >/dev/null
   /usr/bin/python3 "$figures" all "$out/play" --out "$out/fig" >/dev/null

@@ -1,0 +1,223 @@
+// iac-experiment's pieces on hand-made data: the number formats, the batch
+// measures, the study's settings, the toy-room report's per-run files and
+// `analyse` on a hand-written trace.
+#include "services/experiments/experiments.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include "services/experiments/format.h"
+#include "services/experiments/study.h"
+#include "services/experiments/summary.h"
+#include "services/experiments/toy_room_report.h"
+
+namespace iac::experiments {
+namespace {
+
+std::string ReadFile(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+// A fresh, empty folder under the temporary directory.
+std::filesystem::path FreshDir(const std::string& name) {
+  const auto dir = std::filesystem::temp_directory_path() / name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// Two toy-room runs worked by hand (default ToyRules, period 100):
+// - seed 1: f2 MSE 0.004 at all 12 evaluations; zones f3 for 500 steps,
+//   then f2 for 500 (the shift, one f2 window: not sustained);
+// - seed 2: MSE 0.02, 0.01, then 0.002 ten times; zone f1 throughout.
+std::vector<RunRecord> HandMadeToyRuns() {
+  RunRecord a, b;
+  a.seed = 1;
+  a.seconds = 1.5;
+  a.mse.assign(12, 0.004);
+  a.zone.assign(500, 2);
+  a.zone.insert(a.zone.end(), 500, 1);
+  b.seed = 2;
+  b.seconds = 0.5;
+  b.mse = {0.02, 0.01};
+  b.mse.insert(b.mse.end(), 10, 0.002);
+  b.zone.assign(1000, 0);
+  return {a, b};
+}
+
+TEST(FormatTest, HandWorkedNumbers) {
+  // Tests the tables' number formats on values worked by hand.
+  EXPECT_DOUBLE_EQ(Mean({1, 2, 3}), 2.0);
+  EXPECT_TRUE(std::isnan(Mean({})));
+  EXPECT_DOUBLE_EQ(Std({1, 2, 3}), 1.0);
+  EXPECT_DOUBLE_EQ(Std({5}), 0.0);
+  EXPECT_TRUE(std::isnan(Std({})));
+  EXPECT_EQ(F(0.123456, 3), "0.123");
+  EXPECT_EQ(F(4583.2), "4583");
+  EXPECT_EQ(F(NAN), "–");
+  EXPECT_EQ(Pct(0.254), "25 %");
+  EXPECT_EQ(Pct(NAN), "–");
+  EXPECT_EQ(MeanStd({1, 2, 3}), "2 ± 1");
+  EXPECT_EQ(MeanStd({}), "–");
+  EXPECT_EQ(Shares3(0.25, 0.5, 0.125), "0.25/0.50/0.12");
+}
+
+TEST(SummaryTest, ToyBatchHandWorked) {
+  // Tests SummariseToy on the two hand-made runs: plateaus (relative rule at
+  // evaluation 0 and 2; the paper's rule at 0 for both), MSE levels, the mean
+  // curve, the shift shares and the zone shares.
+  const ToyRules rules;
+  const ToySummary s = SummariseToy("IAC", HandMadeToyRuns(), rules, 1.0 / 3, 100);
+  EXPECT_EQ(s.name, "IAC");
+  EXPECT_EQ(s.runs, 2u);
+  EXPECT_EQ(s.plateau_t, (std::vector<double>{0, 200}));
+  ASSERT_EQ(s.plateau_mse.size(), 2u);
+  EXPECT_DOUBLE_EQ(s.plateau_mse[0], 0.004);
+  EXPECT_DOUBLE_EQ(s.plateau_mse[1], 0.002);
+  // The paper's rule (5 points, variance < 1e-4): run 2's first five points
+  // have a variance of 5.056e-5, their mean is 0.0072.
+  EXPECT_EQ(s.paper_t, (std::vector<double>{0, 0}));
+  ASSERT_EQ(s.paper_mse.size(), 2u);
+  EXPECT_NEAR(s.paper_mse[1], 0.0072, 1e-12);
+  // Levels 0.01, 0.005, 0.003, 0.002.
+  ASSERT_EQ(s.level_t.size(), 4u);
+  EXPECT_EQ(s.level_t[0], (std::vector<double>{0, 100}));
+  EXPECT_EQ(s.level_t[1], (std::vector<double>{0, 200}));
+  EXPECT_EQ(s.level_t[2], (std::vector<double>{200}));
+  EXPECT_EQ(s.level_t[3], (std::vector<double>{200}));
+  EXPECT_EQ(s.final_mse, (std::vector<double>{0.004, 0.002}));
+  ASSERT_EQ(s.mean_curve.size(), 12u);
+  EXPECT_DOUBLE_EQ(MseAt(s, 0, 100), 0.012);
+  EXPECT_DOUBLE_EQ(MseAt(s, 1150, 100), 0.003);
+  EXPECT_TRUE(std::isnan(MseAt(s, 1200, 100)));
+  EXPECT_DOUBLE_EQ(s.shift, 0.5);
+  EXPECT_DOUBLE_EQ(s.sustained, 0.0);
+  // From step 500 on: 500 steps of f2 (run 1) and 500 of f1 (run 2).
+  EXPECT_DOUBLE_EQ(s.f1, 0.5);
+  EXPECT_DOUBLE_EQ(s.f2, 0.5);
+  EXPECT_DOUBLE_EQ(s.f3, 0.0);
+  ASSERT_EQ(s.shares_over_time.size(), 1u);
+  EXPECT_DOUBLE_EQ(s.shares_over_time[0][0], 0.5);
+  EXPECT_DOUBLE_EQ(s.shares_over_time[0][1], 0.25);
+  EXPECT_DOUBLE_EQ(s.shares_over_time[0][2], 0.25);
+  EXPECT_DOUBLE_EQ(s.seconds, 2.0);
+  EXPECT_EQ(ZoneSharesText(s, 1), "0.50/0.25/0.25");
+}
+
+TEST(SummaryTest, TypicalRunIsTheFirstCompleteOne) {
+  // Tests the choice of the playground's typical run: the first run with the
+  // complete scenario, else the first run.
+  PlaySummary s;
+  s.per_run.resize(4);
+  EXPECT_EQ(TypicalRun(s), 0u);
+  s.per_run[2].complete = true;
+  s.per_run[3].complete = true;
+  EXPECT_EQ(TypicalRun(s), 2u);
+  EXPECT_EQ(TypicalRun(PlaySummary{}), 0u);
+}
+
+TEST(StudyTest, SettingsHaveUniqueNamesAndValidOverrides) {
+  // Tests the study's list: study.json keys its entries by name, so names
+  // are unique; every setting runs on some world, and its overrides give a
+  // valid config on each world it runs on (no ConfigError).
+  const auto settings = Settings();
+  EXPECT_EQ(settings.size(), 40u);
+  std::set<std::string> names;
+  for (const Setting& s : settings) {
+    EXPECT_TRUE(names.insert(s.name).second) << s.name;
+    EXPECT_TRUE(s.toy || s.playground) << s.name;
+    for (const char* world : {"toy_room", "playground"}) {
+      if (world == std::string("toy_room") ? !s.toy : !s.playground) continue;
+      std::vector<std::string> sets = s.sets;
+      sets.push_back(std::string("world=") + world);
+      EXPECT_NO_THROW(Resolve(CommonOptions{}, sets)) << s.name << " on " << world;
+    }
+  }
+  EXPECT_EQ(settings.front().name, "paper");
+  EXPECT_TRUE(names.count("theta=200 tau=100 eps=0.05 (preset toy-shift)"));
+  StudyPlan plan;
+  plan.only = "eps=0.6";
+  EXPECT_TRUE(Selected(plan, {.group = "epsilon", .name = "eps=0.6", .sets = {}}));
+  EXPECT_FALSE(Selected(plan, {.group = "epsilon", .name = "eps=0.15", .sets = {}}));
+  EXPECT_TRUE(Selected(StudyPlan{}, settings.front()));
+}
+
+TEST(ToyRoomReportTest, PerRunFilesFromHandMadeData) {
+  // Tests that the report is written from plain data alone (nothing runs):
+  // the per-run CSV files of the two hand-made runs under one policy, and
+  // results.json's header.
+  ToyRoomData d;
+  d.plan.runs = 2;
+  d.plan.steps = 1000;
+  d.plan.first_seed = 1;
+  d.test_size = 500;
+  d.batches.push_back({.policy = "IAC", .runs = HandMadeToyRuns(), .wall_seconds = 3.0});
+  std::vector<ToySummary> sums{
+      SummariseToy("IAC", d.batches[0].runs, d.plan.rules, 1.0 / 3, d.plan.eval_period)};
+  const auto dir = FreshDir("iac_toy_report_test");
+  const std::string md = WriteToyRoomReport(d, sums, dir);
+  EXPECT_EQ(md, ReadFile(dir / "results.md"));
+  EXPECT_NE(md.find("seeds 1-2, 1000 actions each; f2 test set of 500 transitions"),
+            std::string::npos);
+  EXPECT_EQ(ReadFile(dir / "runs.csv"),
+            "policy,seed,plateau_step,plateau_mse,paper_rule_step,paper_rule_mse,final_mse,shift,"
+            "sustained_shift,first_focus,f1_share\n"
+            "IAC,1,0,0.004,0,0.004,0.004,1,0,2,0\n"
+            "IAC,2,200,0.002,0,0.0072,0.002,0,0,0,1\n");
+  const std::string gen = ReadFile(dir / "generalisation.csv");
+  EXPECT_EQ(std::count(gen.begin(), gen.end(), '\n'), 1 + 12 + 12);
+  EXPECT_EQ(gen.substr(0, gen.find('\n', 25) + 1), "policy,seed,step,mse\nIAC,1,0,0.004\n");
+  const std::string zones = ReadFile(dir / "zone_shares.csv");
+  EXPECT_NE(zones.find("IAC,1,500,0.0000,1.0000,0.0000\n"), std::string::npos);
+  EXPECT_NE(zones.find("IAC,2,750,1.0000,0.0000,0.0000\n"), std::string::npos);
+  const auto j = nlohmann::json::parse(ReadFile(dir / "results.json"));
+  EXPECT_EQ(j["runs"], 2);
+  EXPECT_EQ(j["policies"]["IAC"]["wall_seconds"], 3.0);
+  EXPECT_EQ(j["policies"]["IAC"]["shift_share"], 0.5);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(AnalyseTest, HandWrittenTraces) {
+  // Tests `analyse` on hand-written trace.csv files: a toy-room trace of 500
+  // steps of f3 then 500 of f2 shifts (shift.json); a row with a missing
+  // field and a trace without label columns are refused.
+  const auto dir = FreshDir("iac_analyse_test");
+  {
+    std::ofstream t(dir / "trace.csv");
+    t << "step,error,zone\n";
+    for (int i = 0; i < 1000; ++i) t << i << ",0.1," << (i < 500 ? 2 : 1) << "\n";
+  }
+  EXPECT_EQ(Analyse(dir), 0);
+  const auto j = nlohmann::json::parse(ReadFile(dir / "shift.json"));
+  EXPECT_EQ(j["steps"], 1000);
+  EXPECT_EQ(j["first_focus"], 2);
+  EXPECT_EQ(j["first_f3_window"], 0);
+  EXPECT_EQ(j["first_f2_after_f3_window"], 1);
+  EXPECT_EQ(j["shift"], true);
+  {
+    std::ofstream t(dir / "trace.csv");
+    t << "step,error,zone\n0,0.1,2\n1,0.1\n";
+  }
+  EXPECT_THROW(Analyse(dir), std::runtime_error);
+  {
+    std::ofstream t(dir / "trace.csv");
+    t << "step,error\n0,0.1\n";
+  }
+  EXPECT_THROW(Analyse(dir), std::runtime_error);
+  std::filesystem::remove_all(dir);
+  EXPECT_THROW(Analyse(dir), std::runtime_error);
+}
+
+}  // namespace
+}  // namespace iac::experiments
