@@ -22,7 +22,7 @@ target_link_libraries(iac_ddsperf_msgs PUBLIC CycloneDDS::ddsc)
 target_link_libraries(iac_svc_recorder PUBLIC iac_dds_raw iac_mcap iac_ddsperf_msgs)
 
 # iac-tool (docs/tools.md): info, cat, echo, top, replay, export.
-add_library(iac_tools tools/tools.cc tools/top.cc)
+add_library(iac_tools tools/tools.cc tools/top.cc tools/runner_layout.cc)
 target_link_libraries(iac_tools PUBLIC iac_service iac_dds_raw iac_mcap iac_runner PRIVATE iac_warnings)
 add_executable(iac-tool tools/main.cc)
 target_link_libraries(iac-tool PRIVATE iac_tools iac_warnings)

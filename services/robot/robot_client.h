@@ -1,4 +1,4 @@
-// The robot client library (issue 3, DESIGN §4 "Remote robot"): what a
+// The robot client library (remote robots, docs/architecture.md): what a
 // robot's own computer links to serve its sensors and motors to an IAC stack
 // running elsewhere. The robot implements iac::World (its WorldSpec, its
 // sensor reading, and the execution of one action); ServeRobot runs it as the

@@ -21,6 +21,7 @@
 #include "common/dds/service.h"
 #include "common/mcap/reader.h"
 #include "common/runner/runner.h"
+#include "services/tools/runner_layout.h"
 
 namespace iac::tools {
 
@@ -102,54 +103,70 @@ std::int64_t NowNs() {
 
 // ---- info
 
+namespace {
+
+// The recorder's iac.recorder metadata record, if the file has one.
+std::optional<mcap::KeyValueMap> RecorderRecord(const mcap::FileInfo& fi) {
+  std::optional<mcap::KeyValueMap> rec;
+  for (const mcap::Metadata& m : fi.metadata) {
+    if (m.name == "iac.recorder") rec = m.metadata;
+  }
+  return rec;
+}
+
+json InfoJson(const std::string& file, const mcap::FileInfo& fi,
+              const std::optional<mcap::KeyValueMap>& rec) {
+  json j;
+  j["file"] = file;
+  j["bytes"] = fi.file_size;
+  j["from_summary"] = fi.from_summary;
+  j["complete"] = fi.from_summary || fi.scan.complete();
+  if (!fi.from_summary) j["scan"] = fi.scan.ToString();
+  const mcap::Statistics& st = fi.statistics;
+  j["messages"] = st.message_count;
+  j["start_ns"] = st.message_start_time;
+  j["end_ns"] = st.message_end_time;
+  j["duration_s"] = st.message_count
+                        ? static_cast<double>(st.message_end_time - st.message_start_time) / 1e9
+                        : 0.0;
+  j["topics"] = json::array();
+  for (const mcap::TopicInfo& t : fi.topics) {
+    j["topics"].push_back({{"topic", t.topic},
+                           {"type", t.schema_name},
+                           {"count", t.message_count},
+                           {"metadata", t.metadata}});
+  }
+  if (rec) {
+    j["missed_samples"] =
+        std::stoull(rec->count("missed_samples") ? rec->at("missed_samples") : "0");
+    j["recorder"] = *rec;
+  } else {
+    j["missed_samples"] = nullptr;
+  }
+  return j;
+}
+
+// The line on missed samples that ends the text of `info`.
+std::string MissedLine(const std::optional<mcap::KeyValueMap>& rec) {
+  if (!rec) {
+    return "missed samples: unknown (no iac.recorder metadata: the recorder did not close this "
+           "file)\n";
+  }
+  auto get = [&](const char* k) { return rec->count(k) ? rec->at(k) : std::string("?"); };
+  return "missed samples: " + get("missed_samples") + " (sequence gaps " + get("sequence_gaps") +
+         ", queue full " + get("queue_dropped") + ", lost in DDS " + get("dds_lost") + ")\n";
+}
+
+}  // namespace
+
 int Info(const std::string& file, bool as_json, std::ostream& out) {
   return WithReader(file, [&](mcap::McapReader& r) {
     const mcap::FileInfo fi = r.Info();
-    std::optional<mcap::KeyValueMap> rec;
-    for (const mcap::Metadata& m : fi.metadata) {
-      if (m.name == "iac.recorder") rec = m.metadata;
-    }
+    const std::optional<mcap::KeyValueMap> rec = RecorderRecord(fi);
     if (as_json) {
-      json j;
-      j["file"] = file;
-      j["bytes"] = fi.file_size;
-      j["from_summary"] = fi.from_summary;
-      j["complete"] = fi.from_summary || fi.scan.complete();
-      if (!fi.from_summary) j["scan"] = fi.scan.ToString();
-      j["messages"] = fi.statistics.message_count;
-      j["start_ns"] = fi.statistics.message_start_time;
-      j["end_ns"] = fi.statistics.message_end_time;
-      j["duration_s"] = fi.statistics.message_count
-                            ? static_cast<double>(fi.statistics.message_end_time -
-                                                  fi.statistics.message_start_time) /
-                                  1e9
-                            : 0.0;
-      j["topics"] = json::array();
-      for (const mcap::TopicInfo& t : fi.topics) {
-        j["topics"].push_back({{"topic", t.topic},
-                               {"type", t.schema_name},
-                               {"count", t.message_count},
-                               {"metadata", t.metadata}});
-      }
-      if (rec) {
-        j["missed_samples"] =
-            std::stoull(rec->count("missed_samples") ? rec->at("missed_samples") : "0");
-        j["recorder"] = *rec;
-      } else {
-        j["missed_samples"] = nullptr;
-      }
-      out << j.dump(2) << "\n";
-      return 0;
-    }
-    out << mcap::FormatInfo(fi);
-    if (rec) {
-      out << "missed samples: " << (rec->count("missed_samples") ? rec->at("missed_samples") : "?")
-          << " (sequence gaps " << (rec->count("sequence_gaps") ? rec->at("sequence_gaps") : "?")
-          << ", queue full " << (rec->count("queue_dropped") ? rec->at("queue_dropped") : "?")
-          << ", lost in DDS " << (rec->count("dds_lost") ? rec->at("dds_lost") : "?") << ")\n";
+      out << InfoJson(file, fi, rec).dump(2) << "\n";
     } else {
-      out << "missed samples: unknown (no iac.recorder metadata: the recorder did not close this "
-             "file)\n";
+      out << mcap::FormatInfo(fi) << MissedLine(rec);
     }
     return 0;
   });
@@ -207,6 +224,88 @@ std::string FileStem(const std::string& topic) {
 
 }  // namespace
 
+namespace {
+
+using Columns = std::map<std::string, std::vector<std::string>>;  // by topic
+
+// The CSV columns of each kept topic: every flattened field any of its
+// samples has, in the order they are first seen.
+Columns CsvColumns(mcap::McapReader& r, const Filter& f) {
+  Columns columns;
+  std::map<std::string, std::set<std::string>> seen;
+  r.ForEachMessage([&](const mcap::MessageView& v) {
+    if (!f.Keeps(v.channel->topic)) return true;
+    std::vector<std::pair<std::string, json>> cells;
+    Flatten(MessageJson(v)["sample"], "", cells);
+    auto& cols = columns[v.channel->topic];
+    auto& s = seen[v.channel->topic];
+    for (const auto& [k, _] : cells) {
+      if (s.insert(k).second) cols.push_back(k);
+    }
+    return true;
+  });
+  return columns;
+}
+
+// One output file per topic, DIR/<topic with / as _>.<format>, opened (with
+// its CSV header) at the topic's first message; counts the rows of each.
+class TopicFiles {
+ public:
+  TopicFiles(std::string dir, std::string format, Columns columns)
+      : dir_(std::move(dir)), format_(std::move(format)), columns_(std::move(columns)) {}
+
+  // Appends the message as a row; throws McapError if the file cannot be written.
+  void Write(const mcap::MessageView& v) {
+    const std::string& topic = v.channel->topic;
+    std::ofstream& f = Open(topic);
+    const json j = MessageJson(v);
+    if (format_ == "jsonl") {
+      f << Dump(j) << "\n";
+    } else {
+      std::vector<std::pair<std::string, json>> cells;
+      Flatten(j["sample"], "", cells);
+      const std::map<std::string, json> by(cells.begin(), cells.end());
+      f << v.message.log_time << "," << v.message.publish_time << "," << v.message.sequence;
+      for (const std::string& c : columns_[topic]) {
+        auto it = by.find(c);
+        f << "," << (it == by.end() ? std::string() : CsvCell(it->second));
+      }
+      f << "\n";
+    }
+    ++rows_[topic];
+  }
+
+  // Each file written and its row count, one a line.
+  void Report(std::ostream& out) const {
+    for (const auto& [topic, n] : rows_) out << Path(topic).string() << "  " << n << " rows\n";
+  }
+
+ private:
+  std::filesystem::path Path(const std::string& topic) const {
+    return std::filesystem::path(dir_) / (FileStem(topic) + "." + format_);
+  }
+
+  std::ofstream& Open(const std::string& topic) {
+    auto& fp = files_[topic];
+    if (fp) return *fp;
+    fp = std::make_unique<std::ofstream>(Path(topic));
+    if (!*fp) throw mcap::McapError("cannot write " + Path(topic).string());
+    if (format_ == "csv") {
+      *fp << "log_time,publish_time,sequence";
+      for (const std::string& c : columns_[topic]) *fp << "," << c;
+      *fp << "\n";
+    }
+    return *fp;
+  }
+
+  std::string dir_, format_;
+  Columns columns_;
+  std::map<std::string, std::unique_ptr<std::ofstream>> files_;
+  std::map<std::string, std::uint64_t> rows_;
+};
+
+}  // namespace
+
 int Export(const std::string& file, const Filter& f, const std::string& format,
            const std::string& dir, std::ostream& out) {
   if (format != "csv" && format != "jsonl") {
@@ -215,195 +314,96 @@ int Export(const std::string& file, const Filter& f, const std::string& format,
   }
   return WithReader(file, [&](mcap::McapReader& r) {
     std::filesystem::create_directories(dir);
-    // CSV: the columns of every sample of a topic (a first pass), then rows.
-    std::map<std::string, std::vector<std::string>> columns;
-    std::map<std::string, std::set<std::string>> seen;
-    if (format == "csv") {
-      r.ForEachMessage([&](const mcap::MessageView& v) {
-        if (!f.Keeps(v.channel->topic)) return true;
-        std::vector<std::pair<std::string, json>> cells;
-        Flatten(MessageJson(v)["sample"], "", cells);
-        auto& cols = columns[v.channel->topic];
-        auto& s = seen[v.channel->topic];
-        for (const auto& [k, _] : cells) {
-          if (s.insert(k).second) cols.push_back(k);
-        }
-        return true;
-      });
-    }
-    std::map<std::string, std::unique_ptr<std::ofstream>> files;
-    std::map<std::string, std::uint64_t> rows;
+    TopicFiles files(dir, format, format == "csv" ? CsvColumns(r, f) : Columns{});
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
-      const std::string& topic = v.channel->topic;
-      if (!f.Keeps(topic)) return true;
-      auto& fp = files[topic];
-      if (!fp) {
-        const auto path = std::filesystem::path(dir) / (FileStem(topic) + "." + format);
-        fp = std::make_unique<std::ofstream>(path);
-        if (!*fp) throw mcap::McapError("cannot write " + path.string());
-        if (format == "csv") {
-          *fp << "log_time,publish_time,sequence";
-          for (const std::string& c : columns[topic]) *fp << "," << c;
-          *fp << "\n";
-        }
-      }
-      const json j = MessageJson(v);
-      if (format == "jsonl") {
-        *fp << Dump(j) << "\n";
-      } else {
-        std::vector<std::pair<std::string, json>> cells;
-        Flatten(j["sample"], "", cells);
-        std::map<std::string, json> by(cells.begin(), cells.end());
-        *fp << v.message.log_time << "," << v.message.publish_time << "," << v.message.sequence;
-        for (const std::string& c : columns[topic]) {
-          auto it = by.find(c);
-          *fp << "," << (it == by.end() ? std::string() : CsvCell(it->second));
-        }
-        *fp << "\n";
-      }
-      ++rows[topic];
+      if (f.Keeps(v.channel->topic)) files.Write(v);
       return true;
     });
-    for (const auto& [topic, n] : rows) {
-      out << (std::filesystem::path(dir) / (FileStem(topic) + "." + format)).string() << "  " << n
-          << " rows\n";
-    }
+    files.Report(out);
     return ScanEnd(st, file);
   });
 }
 
 // ---- export --runner-layout
 
+namespace {
+
+// The experiment.json attachment of a recording, if it has a valid one.
+std::optional<Experiment> RecordedConfig(mcap::McapReader& r) {
+  std::optional<Experiment> config;
+  for (const mcap::Attachment& a : r.ReadAttachments()) {
+    if (a.name != "experiment.json") continue;
+    try {
+      config = ParseExperimentJson(std::string(a.data.begin(), a.data.end()));
+    } catch (const std::exception& e) {
+      Err("warning: the recording's experiment.json is refused (" + std::string(e.what()) +
+          "); labels from the world's defaults");
+    }
+  }
+  return config;
+}
+
+// Hands one recorded message to `run` if its topic is one the runner layout
+// needs. Returns false for a sample that does not decode or is refused.
+bool Collect(const mcap::MessageView& v, RecordedRun& run) {
+  const dds::RawTopic* t = dds::FindStackTopic(v.channel->topic);
+  if (!t) return true;
+  try {
+    dds::DecodedSample s(t->desc, v.message.data);
+    switch (*t->id) {
+      case dds::TopicId::kWorldSpec:
+        run.OnWorldSpec(s.as<iac_msgs_WorldSpec>());
+        break;
+      case dds::TopicId::kTransition:
+        run.OnTransition(s.as<iac_msgs_Transition>());
+        break;
+      case dds::TopicId::kMotorCommand:
+        run.OnMotorCommand(s.as<iac_msgs_MotorCommand>());
+        break;
+      case dds::TopicId::kPredictionError:
+        run.OnPredictionError(s.as<iac_msgs_PredictionError>());
+        break;
+      case dds::TopicId::kRegionSplit:
+        run.OnRegionSplit(s.as<iac_msgs_RegionSplit>());
+        break;
+      default:
+        break;
+    }
+  } catch (const std::exception&) {
+    return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 int ExportRunnerLayout(const std::string& file, const std::string& dir, std::ostream& out) {
   return WithReader(file, [&](mcap::McapReader& r) -> int {
-    std::optional<Experiment> config;
-    for (const mcap::Attachment& a : r.ReadAttachments()) {
-      if (a.name != "experiment.json") continue;
-      try {
-        config = ParseExperimentJson(std::string(a.data.begin(), a.data.end()));
-      } catch (const std::exception& e) {
-        Err("warning: the recording's experiment.json is refused (" + std::string(e.what()) +
-            "); labels from the world's defaults");
-      }
-    }
-    std::optional<WorldSpec> spec;
-    std::string world_name;
-    struct Step {
-      std::vector<float> sm, s_next;
-      bool have_transition = false, have_error = false;
-      std::optional<bool> greedy;
-      RegionId region = 0;
-      double error = 0, progress = 0;
-    };
-    std::map<std::uint64_t, Step> steps;
-    std::vector<SplitEvent> splits;
+    const std::optional<Experiment> config = RecordedConfig(r);
+    RecordedRun run;
     std::uint64_t undecodable = 0;
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
-      const dds::RawTopic* t = dds::FindStackTopic(v.channel->topic);
-      if (!t) return true;
-      try {
-        dds::DecodedSample s(t->desc, v.message.data);
-        switch (*t->id) {
-          case dds::TopicId::kWorldSpec:
-            if (!spec) {
-              spec = dds::ToWorldSpec(s.as<iac_msgs_WorldSpec>());
-              world_name = std::string(dds::View(s.as<iac_msgs_WorldSpec>().world));
-            }
-            break;
-          case dds::TopicId::kTransition: {
-            const auto& m = s.as<iac_msgs_Transition>();
-            Step& x = steps[m.step];
-            if (!x.have_transition) {
-              x.have_transition = true;
-              x.sm.assign(dds::Values(m.sm).begin(), dds::Values(m.sm).end());
-              x.s_next.assign(dds::Values(m.s_next).begin(), dds::Values(m.s_next).end());
-            }
-            break;
-          }
-          case dds::TopicId::kMotorCommand: {
-            const auto& m = s.as<iac_msgs_MotorCommand>();
-            Step& x = steps[m.step];
-            if (!x.greedy) x.greedy = m.greedy;
-            break;
-          }
-          case dds::TopicId::kPredictionError: {
-            const auto& m = s.as<iac_msgs_PredictionError>();
-            Step& x = steps[m.step];
-            if (!x.have_error) {
-              x.have_error = true;
-              x.region = m.region;
-              x.error = m.error;
-              x.progress = m.progress;
-            }
-            break;
-          }
-          case dds::TopicId::kRegionSplit:
-            splits.push_back(dds::ToSplitEvent(s.as<iac_msgs_RegionSplit>()));
-            break;
-          default:
-            break;
-        }
-      } catch (const std::exception&) {
-        ++undecodable;
-      }
+      if (!Collect(v, run)) ++undecodable;
       return true;
     });
     const int scan_code = ScanEnd(st, file);
-    if (!spec) {
+    if (!run.spec()) {
       Err("error: " + file + " has no iac/world_spec sample: the trace needs the world's channels");
       return 1;
     }
-    std::unique_ptr<World> world;
-    try {
-      Experiment e = config.value_or(Experiment{});
-      if (!config) e.world = world_name;
-      if (e.world == world_name) world = MakeWorld(e);
-    } catch (const std::exception&) {
+    const std::unique_ptr<World> world = LabelWorld(config, run.world_name());
+    if (!world) {
+      Err("warning: world '" + run.world_name() + "' is not simulated here: no label columns");
     }
-    const std::vector<std::string> labels =
-        world ? world->LabelNames() : std::vector<std::string>{};
-    if (!world) Err("warning: world '" + world_name + "' is not simulated here: no label columns");
-    std::stable_sort(splits.begin(), splits.end(),
-                     [](const SplitEvent& a, const SplitEvent& b) { return a.step < b.step; });
-    std::uint64_t written = 0, incomplete = 0;
+    RecordedRun::Written n;
     {
-      CsvTraceWriter w(dir, *spec, labels);
-      std::vector<int> lab(labels.size());
-      std::size_t next_split = 0;
-      const std::size_t md = spec->motor_dim();
-      for (const auto& [step, x] : steps) {
-        if (!x.have_transition || !x.have_error || x.sm.size() != spec->sm_dim()) {
-          ++incomplete;
-          continue;
-        }
-        const std::span<const float> sm(x.sm);
-        const std::span<const float> m = sm.subspan(0, md), s = sm.subspan(md);
-        if (world) {
-          try {
-            world->Label(m, x.s_next, lab);
-          } catch (const std::exception&) {
-            std::fill(lab.begin(), lab.end(), -1);
-          }
-        }
-        w.OnStep(StepRow{.step = step,
-                         .m = m,
-                         .s = s,
-                         .s_next = x.s_next,
-                         .region = x.region,
-                         .error = x.error,
-                         .progress = x.progress,
-                         .greedy = x.greedy.value_or(true),
-                         .labels = lab});
-        ++written;
-        while (next_split < splits.size() && splits[next_split].step <= step)
-          w.OnSplit(splits[next_split++]);
-      }
-      while (next_split < splits.size()) w.OnSplit(splits[next_split++]);
+      CsvTraceWriter w(dir, *run.spec(), world ? world->LabelNames() : std::vector<std::string>{});
+      n = run.WriteTo(w, world.get());
     }
-    out << dir << "/trace.csv  " << written << " steps";
-    if (incomplete)
-      out << " (" << incomplete << " steps left out: their transition or error is missing)";
-    out << "\n" << dir << "/splits.csv  " << splits.size() << " splits\n";
+    out << dir << "/trace.csv  " << n.steps << " steps";
+    if (n.incomplete)
+      out << " (" << n.incomplete << " steps left out: their transition or error is missing)";
+    out << "\n" << dir << "/splits.csv  " << run.splits() << " splits\n";
     if (undecodable)
       Err("warning: " + std::to_string(undecodable) + " samples could not be decoded");
     return scan_code;
@@ -459,6 +459,103 @@ int Echo(const LiveOptions& o, const std::string& topic, std::uint64_t count, do
 
 // ---- replay
 
+namespace {
+
+// A writer of one recorded channel, with its topic's own QoS.
+struct ReplayWriter {
+  const dds::RawTopic* t;
+  std::unique_ptr<dds::RawTopicEntity> topic;
+  std::unique_ptr<dds::RawWriter> writer;
+};
+using ReplayWriters = std::map<std::uint16_t, ReplayWriter>;  // by channel id
+
+// A writer for each channel of a stack topic that the filter keeps.
+ReplayWriters OpenWriters(dds::Participant& p, mcap::McapReader& r, const Filter& f) {
+  ReplayWriters outs;
+  for (const auto& [id, ch] : r.channels()) {
+    const dds::RawTopic* t = dds::FindStackTopic(ch.topic);
+    if (!t || !f.Keeps(ch.topic)) continue;
+    ReplayWriter x{t, std::make_unique<dds::RawTopicEntity>(p, *t, dds::TopicQos(*t->id)), nullptr};
+    x.writer = std::make_unique<dds::RawWriter>(p, *x.topic, dds::TopicQos(*t->id));
+    outs.emplace(id, std::move(x));
+  }
+  return outs;
+}
+
+// The reader tags of run `run_id` that the roles in `wait_for` declare on
+// the topic `x` writes.
+std::vector<std::string> AwaitedTags(const ReplayWriter& x, const ReplayOptions& o) {
+  std::vector<std::string> tags;
+  for (std::string_view role : dds::Info(*x.t->id).readers) {
+    if (std::find(o.wait_for.begin(), o.wait_for.end(), role) != o.wait_for.end()) {
+      tags.push_back(dds::ReaderTag(role, o.run_id));
+    }
+  }
+  return tags;
+}
+
+// Waits until every writer has matched the readers --wait-for names, up to
+// --wait-timeout. Returns false (after saying which) if one has not.
+bool WaitForReaders(const ReplayWriters& outs, const ReplayOptions& o) {
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_timeout);
+  for (const auto& [id, x] : outs) {
+    const std::vector<std::string> tags = AwaitedTags(x, o);
+    for (;;) {
+      const auto have = x.writer->MatchedReaderUserData();
+      bool all = true;
+      for (const std::string& tag : tags)
+        all = all && std::find(have.begin(), have.end(), tag) != have.end();
+      if (all) break;
+      if (std::chrono::steady_clock::now() > deadline) {
+        Err("error: the readers of " + x.t->name + " (roles of --wait-for) did not match within " +
+            std::to_string(o.wait_timeout) + " s");
+        return false;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+  return true;
+}
+
+// Sleeps until a message is due: its log_time's distance from the first
+// message's, divided by `rate`, after construction.
+class Pacer {
+ public:
+  explicit Pacer(double rate) : rate_(rate), start_(std::chrono::steady_clock::now()) {}
+
+  void WaitFor(mcap::Timestamp log_time) {
+    if (!t0_) t0_ = log_time;
+    const double dt = static_cast<double>(log_time - std::min(*t0_, log_time)) / 1e9 / rate_;
+    std::this_thread::sleep_until(start_ +
+                                  std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                      std::chrono::duration<double>(dt)));
+  }
+
+ private:
+  double rate_;
+  std::chrono::steady_clock::time_point start_;
+  std::optional<mcap::Timestamp> t0_;
+};
+
+// Publishes one recorded sample. Returns false if it does not decode.
+bool Publish(const ReplayWriter& x, const mcap::MessageView& v) {
+  try {
+    dds::DecodedSample s(x.t->desc, v.message.data);
+    x.writer->Write(s.get());
+  } catch (const dds::CdrError&) {
+    return false;
+  }
+  // Every service needs the world spec before anything else: it is in
+  // their readers (acknowledged) before the next sample goes out.
+  if (*x.t->id == dds::TopicId::kWorldSpec && !x.writer->WaitForAcks(DDS_SECS(10))) {
+    Err("warning: the world spec was not acknowledged by every reader within 10 s");
+  }
+  return true;
+}
+
+}  // namespace
+
 int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
   if (!o.fast && !(o.rate > 0)) {
     Err("error: --rate must be positive");
@@ -467,76 +564,20 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
   return WithReader(file, [&](mcap::McapReader& r) -> int {
     UseDds(o.live);
     dds::Participant p(static_cast<dds_domainid_t>(o.live.domain));
-    struct Out {
-      const dds::RawTopic* t;
-      std::unique_ptr<dds::RawTopicEntity> topic;
-      std::unique_ptr<dds::RawWriter> writer;
-    };
-    std::map<std::uint16_t, Out> outs;  // by channel id
-    for (const auto& [id, ch] : r.channels()) {
-      const dds::RawTopic* t = dds::FindStackTopic(ch.topic);
-      if (!t || !o.filter.Keeps(ch.topic)) continue;
-      Out x{t, std::make_unique<dds::RawTopicEntity>(p, *t, dds::TopicQos(*t->id)), nullptr};
-      x.writer = std::make_unique<dds::RawWriter>(p, *x.topic, dds::TopicQos(*t->id));
-      outs.emplace(id, std::move(x));
-    }
+    const ReplayWriters outs = OpenWriters(p, r, o.filter);
     if (outs.empty()) {
       Err("error: no topic of " + file + " to replay (after the filters)");
       return 1;
     }
-    // Wait until the readers of the named roles have matched every writer.
-    const auto deadline =
-        std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_timeout);
-    for (auto& [id, x] : outs) {
-      std::vector<std::string> tags;
-      for (std::string_view role : dds::Info(*x.t->id).readers) {
-        if (std::find(o.wait_for.begin(), o.wait_for.end(), role) != o.wait_for.end()) {
-          tags.push_back(dds::ReaderTag(role, o.run_id));
-        }
-      }
-      for (;;) {
-        const auto have = x.writer->MatchedReaderUserData();
-        bool all = true;
-        for (const std::string& tag : tags)
-          all = all && std::find(have.begin(), have.end(), tag) != have.end();
-        if (all) break;
-        if (std::chrono::steady_clock::now() > deadline) {
-          Err("error: the readers of " + x.t->name +
-              " (roles of --wait-for) did not match within " + std::to_string(o.wait_timeout) +
-              " s");
-          return 1;
-        }
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-    }
+    if (!WaitForReaders(outs, o)) return 1;
     const auto w0 = std::chrono::steady_clock::now();
-    std::optional<mcap::Timestamp> t0;
+    Pacer pacer(o.rate);
     std::uint64_t n = 0, bad = 0;
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
       auto it = outs.find(v.message.channel_id);
       if (it == outs.end()) return true;
-      if (!o.fast) {
-        if (!t0) t0 = v.message.log_time;
-        const double dt =
-            static_cast<double>(v.message.log_time - std::min(*t0, v.message.log_time)) / 1e9 /
-            o.rate;
-        std::this_thread::sleep_until(
-            w0 + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                     std::chrono::duration<double>(dt)));
-      }
-      try {
-        dds::DecodedSample s(it->second.t->desc, v.message.data);
-        it->second.writer->Write(s.get());
-        ++n;
-        // Every service needs the world spec before anything else: it is in
-        // their readers (acknowledged) before the next sample goes out.
-        if (*it->second.t->id == dds::TopicId::kWorldSpec &&
-            !it->second.writer->WaitForAcks(DDS_SECS(10))) {
-          Err("warning: the world spec was not acknowledged by every reader within 10 s");
-        }
-      } catch (const dds::CdrError&) {
-        ++bad;
-      }
+      if (!o.fast) pacer.WaitFor(v.message.log_time);
+      ++(Publish(it->second, v) ? n : bad);
       return true;
     });
     const double secs =

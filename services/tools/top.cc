@@ -51,8 +51,173 @@ struct View {
     Clock::time_point seen;
   };
   std::map<std::string, Service> services;
+
+  // The world, and the simulator that labels its transitions (none for a
+  // world the tools do not simulate).
+  void OnWorldSpec(const iac_msgs_WorldSpec& m) {
+    world = std::string(dds::View(m.world));
+    try {
+      Experiment e;
+      e.world = world;
+      sim = MakeWorld(e);
+      const auto names = sim->LabelNames();
+      label = names.empty() ? "" : names[0];
+    } catch (const std::exception&) {
+      sim.reset();
+    }
+  }
+
+  // A transition seen at `t`, with its first label (-1 without one).
+  void OnTransition(const iac_msgs_Transition& m, Clock::time_point t) {
+    int l = -1;
+    if (sim) {
+      const auto sm = dds::Values(m.sm);
+      const std::size_t md = sim->spec().motor_dim();
+      std::vector<int> lab(sim->LabelNames().size());
+      try {
+        if (sm.size() >= md && !lab.empty()) {
+          sim->Label(sm.subspan(0, md), dds::Values(m.s_next), lab);
+          l = lab[0];
+        }
+      } catch (const std::exception&) {
+      }
+    }
+    recent.emplace_back(t, l);
+    last_step = std::max(last_step, m.step);
+    any_step = true;
+  }
+
+  void OnProgress(const iac_msgs_LearningProgress& m) {
+    iac_msgs_LearningProgress copy = m;
+    copy.run_id = nullptr;
+    progress[m.region] = copy;
+  }
+
+  // A heartbeat seen at `t`.
+  void OnStatus(const iac_msgs_ServiceStatus& m, Clock::time_point t) {
+    auto& s = services[std::string(dds::View(m.service))];
+    s.role = dds::View(m.role);
+    s.state = dds::View(m.state);
+    s.message = dds::View(m.message);
+    s.step = m.step;
+    s.received = m.received;
+    s.published = m.published;
+    s.refused = m.refused;
+    s.seen = t;
+  }
 };
 
+// Readers (that no writer waits for) of the topics a view is made of.
+class TopReaders {
+ public:
+  explicit TopReaders(const dds::Participant& p)
+      : spec_t_(dds::MakeTopic<iac_msgs_WorldSpec>(p)),
+        trans_t_(dds::MakeTopic<iac_msgs_Transition>(p)),
+        split_t_(dds::MakeTopic<iac_msgs_RegionSplit>(p)),
+        lp_t_(dds::MakeTopic<iac_msgs_LearningProgress>(p)),
+        status_t_(dds::MakeTopic<iac_msgs_ServiceStatus>(p)),
+        spec_r_(dds::MakeReader(p, spec_t_, "")),
+        trans_r_(dds::MakeReader(p, trans_t_, "")),
+        split_r_(dds::MakeReader(p, split_t_, "")),
+        lp_r_(dds::MakeReader(p, lp_t_, "")),
+        status_r_(dds::MakeReader(p, status_t_, "")),
+        ws_(p) {
+    for (dds_entity_t c : {spec_r_.condition(), trans_r_.condition(), split_r_.condition(),
+                           lp_r_.condition(), status_r_.condition()}) {
+      ws_.Attach(c, 1);
+    }
+  }
+
+  // Waits until a sample arrives or `until`, then takes every sample held
+  // into `v`, stamped with the time they were taken.
+  void WaitAndTake(Clock::time_point until, View& v) {
+    const auto left = std::max(Clock::duration::zero(), until - Clock::now());
+    ws_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(left).count());
+    const auto t = Clock::now();
+    spec_r_.TakeAll(
+        [&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) { v.OnWorldSpec(m); });
+    trans_r_.TakeAll(
+        [&](const iac_msgs_Transition& m, const dds_sample_info_t&) { v.OnTransition(m, t); });
+    split_r_.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
+      v.split_parents.insert(m.region);
+    });
+    lp_r_.TakeAll(
+        [&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) { v.OnProgress(m); });
+    status_r_.TakeAll(
+        [&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) { v.OnStatus(m, t); });
+  }
+
+ private:
+  dds::Topic<iac_msgs_WorldSpec> spec_t_;
+  dds::Topic<iac_msgs_Transition> trans_t_;
+  dds::Topic<iac_msgs_RegionSplit> split_t_;
+  dds::Topic<iac_msgs_LearningProgress> lp_t_;
+  dds::Topic<iac_msgs_ServiceStatus> status_t_;
+  dds::Reader<iac_msgs_WorldSpec> spec_r_;
+  dds::Reader<iac_msgs_Transition> trans_r_;
+  dds::Reader<iac_msgs_RegionSplit> split_r_;
+  dds::Reader<iac_msgs_LearningProgress> lp_r_;
+  dds::Reader<iac_msgs_ServiceStatus> status_r_;
+  dds::WaitSet ws_;
+};
+
+// The leaves with the highest latest learning progress, `top` of them.
+json TopRegions(const View& v, std::size_t top) {
+  std::vector<std::pair<double, std::uint32_t>> leaves;
+  for (const auto& [region, lp] : v.progress) {
+    if (!v.split_parents.count(region)) leaves.emplace_back(lp.progress, region);
+  }
+  std::sort(leaves.rbegin(), leaves.rend());
+  json out = json::array();
+  for (std::size_t i = 0; i < leaves.size() && i < top; ++i) {
+    const auto& lp = v.progress.at(leaves[i].second);
+    out.push_back({{"region", lp.region},
+                   {"progress", lp.progress},
+                   {"mean_error", lp.mean_error},
+                   {"errors", lp.errors},
+                   {"step", lp.step}});
+  }
+  return out;
+}
+
+// The share of each value of the first label among the window's labelled
+// transitions (those taken before the world spec came have none).
+json Shares(const View& v) {
+  json shares = json::object();
+  std::map<int, std::size_t> c;
+  std::size_t labelled = 0;
+  for (const auto& [_, l] : v.recent) {
+    if (l < 0) continue;
+    ++c[l];
+    ++labelled;
+  }
+  for (const auto& [l, n] : c) {
+    shares[ValueName(v.world, l)] = static_cast<double>(n) / static_cast<double>(labelled);
+  }
+  return shares;
+}
+
+// Each service's latest heartbeat; healthy unless failed or over 3 s old.
+json Services(const View& v, Clock::time_point now) {
+  json out = json::array();
+  for (const auto& [name, s] : v.services) {
+    const double age = std::chrono::duration<double>(now - s.seen).count();
+    out.push_back({{"service", name},
+                   {"role", s.role},
+                   {"state", s.state},
+                   {"step", s.step},
+                   {"received", s.received},
+                   {"published", s.published},
+                   {"refused", s.refused},
+                   {"heartbeat_age_s", age},
+                   {"healthy", s.state != "failed" && age < 3.0},
+                   {"message", s.message}});
+  }
+  return out;
+}
+
+// The view at `now`, `covered` seconds after the first: transitions older
+// than the window are dropped from `v` first.
 json Render(View& v, const TopOptions& o, Clock::time_point now, double covered) {
   while (!v.recent.empty() &&
          now - v.recent.front().first > std::chrono::duration<double>(o.window)) {
@@ -64,51 +229,10 @@ json Render(View& v, const TopOptions& o, Clock::time_point now, double covered)
   const double span = std::min(o.window, std::max(covered, 1e-3));
   j["steps_per_second"] = static_cast<double>(v.recent.size()) / span;
   j["regions"] = v.split_parents.size() + 1;
-  std::vector<std::pair<double, std::uint32_t>> leaves;
-  for (const auto& [region, lp] : v.progress) {
-    if (!v.split_parents.count(region)) leaves.emplace_back(lp.progress, region);
-  }
-  std::sort(leaves.rbegin(), leaves.rend());
-  j["top_regions"] = json::array();
-  for (std::size_t i = 0; i < leaves.size() && i < o.top; ++i) {
-    const auto& lp = v.progress[leaves[i].second];
-    j["top_regions"].push_back({{"region", lp.region},
-                                {"progress", lp.progress},
-                                {"mean_error", lp.mean_error},
-                                {"errors", lp.errors},
-                                {"step", lp.step}});
-  }
+  j["top_regions"] = TopRegions(v, o.top);
   j["label"] = v.label;
-  json shares = json::object();
-  if (!v.recent.empty()) {
-    // Transitions without a label (taken before the world spec came) are
-    // left out of the shares.
-    std::map<int, std::size_t> c;
-    std::size_t labelled = 0;
-    for (const auto& [_, l] : v.recent) {
-      if (l < 0) continue;
-      ++c[l];
-      ++labelled;
-    }
-    for (const auto& [l, n] : c) {
-      shares[ValueName(v.world, l)] = static_cast<double>(n) / static_cast<double>(labelled);
-    }
-  }
-  j["shares"] = shares;
-  j["services"] = json::array();
-  for (const auto& [name, s] : v.services) {
-    const double age = std::chrono::duration<double>(now - s.seen).count();
-    j["services"].push_back({{"service", name},
-                             {"role", s.role},
-                             {"state", s.state},
-                             {"step", s.step},
-                             {"received", s.received},
-                             {"published", s.published},
-                             {"refused", s.refused},
-                             {"heartbeat_age_s", age},
-                             {"healthy", s.state != "failed" && age < 3.0},
-                             {"message", s.message}});
-  }
+  j["shares"] = Shares(v);
+  j["services"] = Services(v, now);
   return j;
 }
 
@@ -152,6 +276,25 @@ std::string Text(const json& j) {
 
 }  // namespace
 
+namespace {
+
+Clock::duration Seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+// Prints one view: a JSON line, or the text (on a cleared terminal unless `once`).
+void Show(const json& j, const TopOptions& o, std::ostream& out) {
+  if (o.json) {
+    out << j.dump() << "\n";
+  } else {
+    if (!o.once) out << "\033[H\033[2J";
+    out << Text(j);
+  }
+  out.flush();
+}
+
+}  // namespace
+
 int Top(const TopOptions& o, std::ostream& out) {
   if (!(o.window > 0) || !(o.period > 0)) {
     std::fprintf(stderr, "iac-tool: error: --window and --period must be positive\n");
@@ -160,92 +303,18 @@ int Top(const TopOptions& o, std::ostream& out) {
   dds::ConfigureCyclone(o.live.dds_config.empty() ? dds::DefaultDdsConfig() : o.live.dds_config,
                         !o.live.dds_config.empty());
   dds::Participant p(static_cast<dds_domainid_t>(o.live.domain));
-  auto spec_t = dds::MakeTopic<iac_msgs_WorldSpec>(p);
-  auto trans_t = dds::MakeTopic<iac_msgs_Transition>(p);
-  auto split_t = dds::MakeTopic<iac_msgs_RegionSplit>(p);
-  auto lp_t = dds::MakeTopic<iac_msgs_LearningProgress>(p);
-  auto status_t = dds::MakeTopic<iac_msgs_ServiceStatus>(p);
-  auto spec_r = dds::MakeReader(p, spec_t, "");
-  auto trans_r = dds::MakeReader(p, trans_t, "");
-  auto split_r = dds::MakeReader(p, split_t, "");
-  auto lp_r = dds::MakeReader(p, lp_t, "");
-  auto status_r = dds::MakeReader(p, status_t, "");
-  dds::WaitSet ws(p);
-  for (dds_entity_t c : {spec_r.condition(), trans_r.condition(), split_r.condition(),
-                         lp_r.condition(), status_r.condition()}) {
-    ws.Attach(c, 1);
-  }
+  TopReaders readers(p);
   View v;
   const auto start = Clock::now();
-  auto next_view =
-      start + std::chrono::duration_cast<Clock::duration>(
-                  std::chrono::duration<double>(o.once ? o.window : std::min(o.period, o.window)));
+  auto next_view = start + Seconds(o.once ? o.window : std::min(o.period, o.window));
   for (;;) {
     const auto now = Clock::now();
     if (now >= next_view) {
-      const json j = Render(v, o, now, std::chrono::duration<double>(now - start).count());
-      if (o.json) {
-        out << j.dump() << "\n";
-      } else {
-        if (!o.once) out << "\033[H\033[2J";
-        out << Text(j);
-      }
-      out.flush();
+      Show(Render(v, o, now, std::chrono::duration<double>(now - start).count()), o, out);
       if (o.once) return 0;
-      next_view = now + std::chrono::duration_cast<Clock::duration>(
-                            std::chrono::duration<double>(o.period));
+      next_view = now + Seconds(o.period);
     }
-    ws.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(next_view - now).count());
-    const auto t = Clock::now();
-    spec_r.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) {
-      v.world = std::string(dds::View(m.world));
-      try {
-        Experiment e;
-        e.world = v.world;
-        v.sim = MakeWorld(e);
-        const auto names = v.sim->LabelNames();
-        v.label = names.empty() ? "" : names[0];
-      } catch (const std::exception&) {
-        v.sim.reset();
-      }
-    });
-    trans_r.TakeAll([&](const iac_msgs_Transition& m, const dds_sample_info_t&) {
-      int label = -1;
-      if (v.sim) {
-        const auto sm = dds::Values(m.sm);
-        const std::size_t md = v.sim->spec().motor_dim();
-        std::vector<int> lab(v.sim->LabelNames().size());
-        try {
-          if (sm.size() >= md && !lab.empty()) {
-            v.sim->Label(sm.subspan(0, md), dds::Values(m.s_next), lab);
-            label = lab[0];
-          }
-        } catch (const std::exception&) {
-        }
-      }
-      v.recent.emplace_back(t, label);
-      v.last_step = std::max(v.last_step, m.step);
-      v.any_step = true;
-    });
-    split_r.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
-      v.split_parents.insert(m.region);
-    });
-    lp_r.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
-      iac_msgs_LearningProgress copy = m;
-      copy.run_id = nullptr;
-      v.progress[m.region] = copy;
-    });
-    status_r.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
-      auto& s = v.services[std::string(dds::View(m.service))];
-      s.role = dds::View(m.role);
-      s.state = dds::View(m.state);
-      s.message = dds::View(m.message);
-      s.step = m.step;
-      s.received = m.received;
-      s.published = m.published;
-      s.refused = m.refused;
-      s.seen = t;
-    });
+    readers.WaitAndTake(next_view, v);
   }
 }
 

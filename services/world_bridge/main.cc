@@ -8,7 +8,7 @@ int main(int argc, char** argv) {
       argc, argv, "world_bridge",
       "iac-world-bridge: hosts the configured world (toy room or playground), publishes its\n"
       "WorldSpec and SensorState, and executes one MotorCommand per step, publishing the\n"
-      "Transition it made (lockstep; DESIGN.md §4, docs/architecture.md).",
+      "Transition it made (lockstep; docs/architecture.md).",
       nullptr, [](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
         return std::make_unique<iac::svc::WorldBridge>(o, e);
       });

@@ -104,57 +104,71 @@ void WorldBridge::PublishSensors() {
   CountPublished();
 }
 
+void WorldBridge::CheckCommand(const iac_msgs_MotorCommand& m) const {
+  dds::CheckRun(m.run_id, run_id_);
+  if (!started_) throw dds::SampleError("the run has not started");
+  if (t_ >= steps_) throw dds::SampleError("the run is over");
+  if (m.step < t_) {
+    throw dds::SampleError("a second command for step " + std::to_string(m.step) +
+                           ", already executed (the world waits for step " + std::to_string(t_) +
+                           ")");
+  }
+  if (m.step != t_) {
+    throw dds::SampleError("command for step " + std::to_string(m.step) +
+                           ", the world waits for step " + std::to_string(t_));
+  }
+  try {
+    world_->spec().CheckAction(dds::Values(m.values));
+  } catch (const std::invalid_argument& e) {
+    throw dds::SampleError(e.what());
+  }
+}
+
+void WorldBridge::Execute(const iac_msgs_MotorCommand& m) {
+  const auto action = dds::Values(m.values);
+  std::copy(action.begin(), action.end(), sm_.begin());
+  std::copy(s_.begin(), s_.end(),
+            sm_.begin() + static_cast<std::ptrdiff_t>(world_->spec().motor_dim()));
+  world_->Act(action);
+  policy_draws_ = m.policy_draws;
+}
+
+void WorldBridge::PublishTransition() {
+  const auto next = world_->sensors();
+  std::copy(next.begin(), next.end(), s_next_.begin());
+  iac_msgs_Transition tr{};
+  tr.run_id = dds::Str(run_id_);
+  tr.step = t_;
+  tr.sm = dds::FloatSeq(sm_);
+  tr.s_next = dds::FloatSeq(s_next_);
+  transition_writer_.Write(tr);
+  CountPublished();
+}
+
+void WorldBridge::FinishRun() {
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start_).count();
+  // deploy/bench-stack reads this line.
+  spdlog::info("run complete: {} steps in {:.3f} s, {:.1f} steps/s", t_, secs,
+               secs > 0 ? static_cast<double>(t_) / secs : 0.0);
+  SetState("done");
+}
+
 void WorldBridge::TakeCommands() {
-  const WorldSpec& spec = world_->spec();
   command_reader_.TakeAll([&](const iac_msgs_MotorCommand& m, const dds_sample_info_t&) {
     CountReceived();
     try {
-      dds::CheckRun(m.run_id, run_id_);
-      if (!started_) throw dds::SampleError("the run has not started");
-      if (t_ >= steps_) throw dds::SampleError("the run is over");
-      if (m.step < t_) {
-        throw dds::SampleError("a second command for step " + std::to_string(m.step) +
-                               ", already executed (the world waits for step " +
-                               std::to_string(t_) + ")");
-      }
-      if (m.step != t_) {
-        throw dds::SampleError("command for step " + std::to_string(m.step) +
-                               ", the world waits for step " + std::to_string(t_));
-      }
-      const auto action = dds::Values(m.values);
-      try {
-        spec.CheckAction(action);
-      } catch (const std::invalid_argument& e) {
-        throw dds::SampleError(e.what());
-      }
-      std::copy(action.begin(), action.end(), sm_.begin());
-      std::copy(s_.begin(), s_.end(), sm_.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
-      world_->Act(action);
-      policy_draws_ = m.policy_draws;
+      CheckCommand(m);
+      Execute(m);
     } catch (const std::invalid_argument& e) {  // SampleError, or the world's own refusal
       Refuse(TopicId::kMotorCommand, m.step, e.what());
       return;
     }
-    const auto next = world_->sensors();
-    std::copy(next.begin(), next.end(), s_next_.begin());
-    iac_msgs_Transition tr{};
-    tr.run_id = dds::Str(run_id_);
-    tr.step = t_;
-    tr.sm = dds::FloatSeq(sm_);
-    tr.s_next = dds::FloatSeq(s_next_);
-    transition_writer_.Write(tr);
-    CountPublished();
+    PublishTransition();
     ++t_;
     set_step(t_);
     PublishSensors();
-    if (t_ == steps_) {
-      const double secs =
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - run_start_).count();
-      // deploy/bench-stack reads this line.
-      spdlog::info("run complete: {} steps in {:.3f} s, {:.1f} steps/s", t_, secs,
-                   secs > 0 ? static_cast<double>(t_) / secs : 0.0);
-      SetState("done");
-    }
+    if (t_ == steps_) FinishRun();
   });
 }
 

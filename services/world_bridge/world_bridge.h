@@ -1,4 +1,4 @@
-// The world bridge (DESIGN §4): hosts a simulated world (the toy room or the
+// The world bridge (docs/architecture.md): hosts a simulated world (the toy room or the
 // playground, as the experiment config says), declares its WorldSpec, and in
 // lockstep executes one MotorCommand per step: on M(t) it acts, then
 // publishes the Transition (SM(t), S(t+1)) and the next SensorState. It starts
@@ -39,7 +39,18 @@ class WorldBridge final : public dds::Service {
 
  private:
   void TakeStatus();
+  // Takes every command: executes the one for step t_, refuses the others.
   void TakeCommands();
+  // Throws SampleError unless `m` is this run's command for step t_ with an
+  // action the world's spec accepts.
+  void CheckCommand(const iac_msgs_MotorCommand& m) const;
+  // Acts (SM(t) kept for the transition); the world may refuse the action
+  // (std::invalid_argument) before it changes.
+  void Execute(const iac_msgs_MotorCommand& m);
+  // Publishes the Transition (SM(t), S(t+1)) of step t_.
+  void PublishTransition();
+  // Logs the run's rate and reports done.
+  void FinishRun();
   void MaybeStart();
   void PublishSensors();
   bool PeersReady() const;
