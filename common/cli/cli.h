@@ -6,6 +6,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <optional>
 #include <string>
 
@@ -18,8 +19,13 @@ inline constexpr int kUsage = 2;
 // Parses the command line into `app`. Returns nullopt when the program is to
 // go on; otherwise the code to exit with: 0 after printing --help, 2 after
 // printing a usage error (CLI11's own codes, such as 105 for a missing file,
-// are folded into 2).
+// are folded into 2). Usage errors read "PROGRAM: error: WHAT".
 inline std::optional<int> Parse(CLI::App& app, int argc, char** argv) {
+  const std::string program =
+      argc > 0 ? std::filesystem::path(argv[0]).filename().string() : app.get_name();
+  app.failure_message([program](const CLI::App* a, const CLI::Error& e) {
+    return program + ": error: " + CLI::FailureMessage::simple(a, e);
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

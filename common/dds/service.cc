@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <optional>
 
+#include "common/cli/cli.h"
 #include "common/dds/convert.h"
 
 #ifndef IAC_DEFAULT_DDS_CONFIG
@@ -396,19 +397,22 @@ int ServiceMain(
   SignalWatcher signals;  // first: the DDS threads inherit its signal mask
   CLI::App app{description};
   ServiceOptions opts;
+  std::string bad_domain_env;  // a bad IAC_DOMAIN: a usage error unless --domain is given
+  try {
+    opts.domain = cli::DefaultDomain();
+  } catch (const CLI::ValidationError& e) {
+    bad_domain_env = e.what();
+  }
   AddServiceOptions(app, opts);
   if (add_options) add_options(app);
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    // --help exits 0; any other command-line error 2, as a bad config does.
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  std::string exe = "iac-" + role;
-  std::replace(exe.begin(), exe.end(), '_', '-');
+  if (const auto code = cli::Parse(app, argc, argv)) return *code;
+  // The program's name in its messages (iac-robot-example serves the role world_bridge).
+  const std::string exe = std::filesystem::path(argv[0]).filename().string();
   std::unique_ptr<Service> service;
   Experiment config;
   try {
+    if (!bad_domain_env.empty() && app.count("--domain") == 0)
+      throw ConfigError("", bad_domain_env);
     config = PrepareService(opts, role);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: error: %s\n", exe.c_str(), e.what());

@@ -1,113 +1,173 @@
-// iac-tool: recordings and the live stack (docs/tools.md).
+// iac-tool: recordings and the live stack (docs/tools.md). Exit codes and
+// IAC_DOMAIN as every program's (docs/cli.md).
 #include <CLI/CLI.hpp>
+#include <functional>
 #include <iostream>
+#include <memory>
+#include <vector>
 
-#include "common/dds/service.h"
+#include "common/cli/cli.h"
 #include "services/tools/tools.h"
 
-int main(int argc, char** argv) {
-  using namespace iac::tools;
-  CLI::App app{"iac-tool: look into MCAP recordings and the running stack (docs/tools.md)"};
-  app.require_subcommand(1);
+namespace {
 
-  std::string file, topic, format = "csv", out_dir, runner_dir;
-  Filter filter;
-  bool json = false;
-  std::uint64_t limit = 0, count = 0;
-  double timeout = 0;
-  LiveOptions live;
-  auto add_live = [&](CLI::App* c) {
-    c->add_option("--domain", live.domain, "DDS domain id")->capture_default_str();
-    c->add_option("--dds-config", live.dds_config,
-                  "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
-  };
-  auto add_filter = [&](CLI::App* c) {
-    c->add_option("--topic,--include", filter.include,
-                  "only topics matching these globs (repeatable)");
-    c->add_option("--exclude", filter.exclude, "not the topics matching these globs (repeatable)");
-  };
+using namespace iac::tools;
 
-  auto* info =
-      app.add_subcommand("info", "topics, types, counts, time span, missed samples of a recording");
-  info->add_option("FILE", file, "MCAP file")->required();
-  info->add_flag("--json", json, "as JSON");
+// A subcommand: its CLI11 app and what runs it once the command line is
+// parsed (returns the exit code).
+struct Command {
+  CLI::App* app;
+  std::function<int()> run;
+};
 
-  auto* cat = app.add_subcommand("cat", "every message of a recording as JSON lines");
-  cat->add_option("FILE", file, "MCAP file")->required();
-  add_filter(cat);
-  cat->add_option("-n,--limit", limit, "stop after this many messages (0: all)");
-
-  auto* echo = app.add_subcommand("echo", "samples of a live topic as JSON lines");
-  echo->add_option("TOPIC", topic, "e.g. iac/transition")->required();
-  add_live(echo);
-  echo->add_option("-n,--count", count, "exit after this many samples (0: never)");
-  echo->add_option("--timeout", timeout, "exit after this many seconds (0: never)");
-
-  TopOptions top;
-  auto* topc = app.add_subcommand("top", "a live view of the running stack");
-  add_live(topc);
-  topc->add_flag("--once", top.once, "print one view (after --window seconds) and exit");
-  topc->add_flag("--json", top.json, "views as JSON lines");
-  topc->add_option("--window", top.window, "seconds of samples a view covers")
-      ->capture_default_str();
-  topc->add_option("--period", top.period, "seconds between views")->capture_default_str();
-  topc->add_option("--top", top.top, "regions shown")->capture_default_str();
-
-  ReplayOptions rp;
-  auto* replay = app.add_subcommand("replay", "publish a recording again");
-  replay->add_option("FILE", file, "MCAP file")->required();
-  add_live(replay);
-  add_filter(replay);
-  replay->add_option("--rate", rp.rate, "a multiple of the recorded pace")->capture_default_str();
-  replay->add_flag("--as-fast-as-possible", rp.fast, "no pacing");
-  replay->add_option("--run-id", rp.run_id, "run id of the readers --wait-for names");
-  replay
-      ->add_option("--wait-for", rp.wait_for,
-                   "roles whose readers must match first (e.g. predictor)")
-      ->delimiter(',');
-  replay->add_option("--wait-timeout", rp.wait_timeout, "seconds to wait for them")
-      ->capture_default_str();
-  replay->add_option("--linger", rp.linger, "seconds to stay after the last sample")
-      ->capture_default_str();
-
-  auto* exp =
-      app.add_subcommand("export", "chosen topics as CSV or JSON lines, or a runner folder");
-  exp->add_option("FILE", file, "MCAP file")->required();
-  add_filter(exp);
-  exp->add_option("--format", format, "csv or jsonl")->capture_default_str();
-  exp->add_option("-o,--out", out_dir, "output folder (one file per topic)");
-  exp->add_option("--runner-layout", runner_dir,
-                  "write DIR/trace.csv and DIR/splits.csv as iac-run does (docs/runner.md)");
-
+// --domain (default: IAC_DOMAIN, else 0) and --dds-config. A bad IAC_DOMAIN
+// is a usage error when the subcommand runs without --domain.
+void AddLive(CLI::App* c, LiveOptions& live) {
+  std::string bad_env;
   try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
+    live.domain = iac::cli::DefaultDomain();
+  } catch (const CLI::ValidationError& e) {
+    bad_env = e.what();
   }
+  auto* domain =
+      c->add_option("--domain", live.domain, "DDS domain id (default: $IAC_DOMAIN, else 0)")
+          ->capture_default_str();
+  c->add_option("--dds-config", live.dds_config,
+                "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
+  if (bad_env.empty()) return;
+  c->callback([domain, bad_env] {
+    if (domain->count() == 0) throw CLI::ValidationError(bad_env);
+  });
+}
+
+void AddFilter(CLI::App* c, Filter& filter) {
+  c->add_option("--topic,--include", filter.include,
+                "only topics matching these globs (repeatable)");
+  c->add_option("--exclude", filter.exclude, "not the topics matching these globs (repeatable)");
+}
+
+Command AddInfo(CLI::App& app) {
+  struct Args {
+    std::string file;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c =
+      app.add_subcommand("info", "topics, types, counts, time span, missed samples of a recording");
+  c->add_option("FILE", a->file, "MCAP file")->required();
+  c->add_flag("--json", a->json, "as JSON");
+  return {c, [a] { return Info(a->file, a->json, std::cout); }};
+}
+
+Command AddCat(CLI::App& app) {
+  struct Args {
+    std::string file;
+    Filter filter;
+    std::uint64_t limit = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand("cat", "every message of a recording as JSON lines");
+  c->add_option("FILE", a->file, "MCAP file")->required();
+  AddFilter(c, a->filter);
+  c->add_option("-n,--limit", a->limit, "stop after this many messages (0: all)");
+  return {c, [a] { return Cat(a->file, a->filter, a->limit, std::cout); }};
+}
+
+Command AddEcho(CLI::App& app) {
+  struct Args {
+    std::string topic;
+    LiveOptions live;
+    std::uint64_t count = 0;
+    double timeout = 0;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand("echo", "samples of a live topic as JSON lines");
+  c->add_option("TOPIC", a->topic, "e.g. iac/transition")->required();
+  AddLive(c, a->live);
+  c->add_option("-n,--count", a->count, "exit after this many samples (0: never)");
+  c->add_option("--timeout", a->timeout, "exit after this many seconds (0: never)");
+  return {c, [a] { return Echo(a->live, a->topic, a->count, a->timeout, std::cout); }};
+}
+
+Command AddTop(CLI::App& app) {
+  auto o = std::make_shared<TopOptions>();
+  auto* c = app.add_subcommand("top", "a live view of the running stack");
+  AddLive(c, o->live);
+  c->add_flag("--once", o->once, "print one view (after --window seconds) and exit");
+  c->add_flag("--json", o->json, "views as JSON lines");
+  c->add_option("--window", o->window, "seconds of samples a view covers")->capture_default_str();
+  c->add_option("--period", o->period, "seconds between views")->capture_default_str();
+  c->add_option("--top", o->top, "regions shown")->capture_default_str();
+  return {c, [o] { return Top(*o, std::cout); }};
+}
+
+Command AddReplay(CLI::App& app) {
+  struct Args {
+    std::string file;
+    ReplayOptions o;
+  };
+  auto a = std::make_shared<Args>();
+  ReplayOptions& o = a->o;
+  auto* c = app.add_subcommand("replay", "publish a recording again");
+  c->add_option("FILE", a->file, "MCAP file")->required();
+  AddLive(c, o.live);
+  AddFilter(c, o.filter);
+  c->add_option("--rate", o.rate, "a multiple of the recorded pace")->capture_default_str();
+  c->add_flag("--as-fast-as-possible", o.fast, "no pacing");
+  c->add_option("--run-id", o.run_id, "run id of the readers --wait-for names");
+  c->add_option("--wait-for", o.wait_for, "roles whose readers must match first (e.g. predictor)")
+      ->delimiter(',');
+  c->add_option("--wait-timeout", o.wait_timeout, "seconds to wait for them")
+      ->capture_default_str();
+  c->add_option("--linger", o.linger, "seconds to stay after the last sample")
+      ->capture_default_str();
+  return {c, [a] { return Replay(a->file, a->o, std::cout); }};
+}
+
+Command AddExport(CLI::App& app) {
+  struct Args {
+    std::string file, format = "csv", out_dir, runner_dir;
+    Filter filter;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand("export", "chosen topics as CSV or JSON lines, or a runner folder");
+  c->add_option("FILE", a->file, "MCAP file")->required();
+  AddFilter(c, a->filter);
+  c->add_option("--format", a->format, "csv or jsonl")->capture_default_str();
+  c->add_option("-o,--out", a->out_dir, "output folder (one file per topic)");
+  c->add_option("--runner-layout", a->runner_dir,
+                "write DIR/trace.csv and DIR/splits.csv as iac-run does (docs/runner.md)");
+  return {c, [a] {
+            if (!a->runner_dir.empty())
+              return ExportRunnerLayout(a->file, a->runner_dir, std::cout);
+            if (a->out_dir.empty()) {
+              std::cerr << "iac-tool: error: export needs --out DIR or --runner-layout DIR\n";
+              return iac::cli::kUsage;
+            }
+            return Export(a->file, a->filter, a->format, a->out_dir, std::cout);
+          }};
+}
+
+// Runs the chosen subcommand; a failure it throws exits 1.
+int Run(const std::vector<Command>& commands) {
   try {
-    if (*info) return Info(file, json, std::cout);
-    if (*cat) return Cat(file, filter, limit, std::cout);
-    if (*echo) return Echo(live, topic, count, timeout, std::cout);
-    if (*topc) {
-      top.live = live;
-      return Top(top, std::cout);
-    }
-    if (*replay) {
-      rp.live = live;
-      rp.filter = filter;
-      return Replay(file, rp, std::cout);
-    }
-    if (*exp) {
-      if (!runner_dir.empty()) return ExportRunnerLayout(file, runner_dir, std::cout);
-      if (out_dir.empty()) {
-        std::cerr << "iac-tool: error: export needs --out DIR or --runner-layout DIR\n";
-        return 2;
-      }
-      return Export(file, filter, format, out_dir, std::cout);
+    for (const Command& c : commands) {
+      if (*c.app) return c.run();
     }
   } catch (const std::exception& e) {
     std::cerr << "iac-tool: error: " << e.what() << "\n";
-    return 1;
+    return iac::cli::kFailure;
   }
-  return 2;
+  return iac::cli::kUsage;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"iac-tool: look into MCAP recordings and the running stack (docs/tools.md)"};
+  app.require_subcommand(1);
+  const std::vector<Command> commands = {AddInfo(app), AddCat(app),    AddEcho(app),
+                                         AddTop(app),  AddReplay(app), AddExport(app)};
+  if (const auto code = iac::cli::Parse(app, argc, argv)) return *code;
+  return Run(commands);
 }
