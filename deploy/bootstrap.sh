@@ -107,8 +107,11 @@ PY
     build build-release --target iac_bench -DCMAKE_BUILD_TYPE=Release
     ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
     ;;
+  -h|--help)
+    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
+    ;;
   *)
-    echo "usage: $0 {main|runner|test|bench|build|experiment|format}" >&2
+    echo "bootstrap.sh: error: unknown command '$cmd' (main, runner, test, bench, build, experiment or format; see --help)" >&2
     exit 2
     ;;
 esac

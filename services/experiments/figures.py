@@ -19,6 +19,8 @@ batches (policy,seed,step,mse) and peaks.csv (docs/experiments.md).
 Any RUN_DIR may be a recording (*.mcap): it is turned into the runner layout by
 `iac-tool export FILE --runner-layout DIR` (iac-tool from PATH or build/).
 Options: --out DIR (default: <input>/figures), --until STEP (fig4, fig5, fig8).
+Exit status (docs/cli.md): 0 drawn, 1 iac-tool or matplotlib failed or missing,
+2 a bad command line or an input that lacks what the figure needs.
 
 Needs Debian's python3-matplotlib and python3-numpy for /usr/bin/python3.
 """
@@ -37,9 +39,21 @@ try:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
-except ImportError as e:  # pragma: no cover
-    sys.exit(f"figures.py: {e}: install python3-matplotlib and python3-numpy (Debian) "
-             "and run with /usr/bin/python3")
+    MISSING = None
+except ImportError as e:  # pragma: no cover; reported after --help is handled
+    MISSING = e
+
+
+def usage_error(what):
+    """Exits 2: the command line or its inputs are not what the figure needs."""
+    print(f"figures.py: error: {what}", file=sys.stderr)
+    sys.exit(2)
+
+
+def failure(what):
+    """Exits 1: a tool or library the figure needs failed or is missing."""
+    print(f"figures.py: error: {what}", file=sys.stderr)
+    sys.exit(1)
 
 ZONE_COLOURS = ["tab:red", "tab:blue", "tab:green"]
 
@@ -47,13 +61,13 @@ ZONE_COLOURS = ["tab:red", "tab:blue", "tab:green"]
 def read_trace(run_dir):
     path = os.path.join(run_dir, "trace.csv")
     if not os.path.exists(path):
-        sys.exit(f"figures.py: {path}: no such file (a runner output folder has trace.csv)")
+        usage_error(f"{path}: no such file (a runner output folder has trace.csv)")
     with open(path) as f:
         reader = csv.reader(f)
         header = next(reader)
         rows = [r for r in reader if len(r) == len(header)]
     if not rows:
-        sys.exit(f"figures.py: {path}: no complete row")
+        usage_error(f"{path}: no complete row")
     cols = {name: i for i, name in enumerate(header)}
     data = np.array(rows, dtype=float)
     return {name: data[:, i] for name, i in cols.items()}
@@ -97,7 +111,7 @@ def save(fig, out_dir, name):
 def fig4(run_dir, out_dir, until=None, window=250):
     t = read_trace(run_dir)
     if "zone" not in t:
-        sys.exit(f"figures.py: {run_dir}: no 'zone' column: fig4 is for the toy room")
+        usage_error(f"{run_dir}: no 'zone' column: fig4 is for the toy room")
     n = len(t["zone"]) if until is None else min(until, len(t["zone"]))
     steps = t["step"][:n]
     fig, ax = plt.subplots(figsize=(8, 3.5))
@@ -181,7 +195,7 @@ def fig6(sources, out_dir):
             name, run_dir = src.split("=", 1)
             path = os.path.join(run_dir, "generalisation.csv")
             if not os.path.exists(path):
-                sys.exit(f"figures.py: {path}: no such file (iac-experiment writes it beside trace.csv)")
+                usage_error(f"{path}: no such file (iac-experiment writes it beside trace.csv)")
             with open(path) as f:
                 rows = list(csv.DictReader(f))
             ls, c = styles.get(name, ("-", None))
@@ -212,7 +226,7 @@ def fig8(run_dir, out_dir, until=None):
     t = read_trace(run_dir)
     for c in ("kind", "gaze", "bite", "bash"):
         if c not in t:
-            sys.exit(f"figures.py: {run_dir}: no '{c}' column: fig8 is for the playground")
+            usage_error(f"{run_dir}: no '{c}' column: fig8 is for the playground")
     n = len(t["kind"]) if until is None else min(until, len(t["kind"]))
     x = t["step"][:n]
     peaks = {}
@@ -257,25 +271,28 @@ def from_recording(path):
     if not path.endswith(".mcap"):
         return path
     if not os.path.isfile(path):
-        sys.exit(f"figures.py: {path}: no such recording")
+        usage_error(f"{path}: no such recording")
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     tool = shutil.which("iac-tool") or os.path.join(root, "build", "services", "iac-tool")
     if not os.path.exists(tool):
-        sys.exit("figures.py: drawing from a recording needs iac-tool (build it, or put it on PATH)")
+        failure("drawing from a recording needs iac-tool (build it, or put it on PATH)")
     layout = path[: -len(".mcap")] + "-runner-layout"
     r = subprocess.run([tool, "export", path, "--runner-layout", layout])
     if r.returncode != 0:
-        sys.exit(f"figures.py: iac-tool export {path} failed (exit {r.returncode})")
+        failure(f"iac-tool export {path} failed (exit {r.returncode})")
     return layout
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(prog="figures.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("figure", choices=["fig4", "fig5", "fig6", "fig8", "all"])
     ap.add_argument("inputs", nargs="+")
     ap.add_argument("--out")
     ap.add_argument("--until", type=int)
     a = ap.parse_args()
+    if MISSING is not None:
+        failure(f"{MISSING}: install python3-matplotlib and python3-numpy (Debian) "
+                "and run with /usr/bin/python3")
     a.inputs = [(i.split("=", 1)[0] + "=" if "=" in i else "") + from_recording(i.split("=", 1)[-1])
                 for i in a.inputs]
     first = a.inputs[0].split("=", 1)[-1]

@@ -8,10 +8,12 @@ read either as the recorder's JSON lines (<run-id>.jsonl) or, for an MCAP
 recording, through `iac-tool export FILE --runner-layout DIR` when that tool
 is built. REFERENCE_RUN_DIR holds the in-process run's trace.csv (iac-run or
 iac-experiment, same config and seed, at least as many steps). Every step's
-SM(t) and S(t+1) must be equal as float32, bit for bit. Exit 0 if so, 1 with
-the first difference otherwise.
+SM(t) and S(t+1) must be equal as float32, bit for bit. Exit status
+(docs/cli.md): 0 if so, 1 with the first difference otherwise (or when
+iac-tool fails), 2 for a bad command line or a folder without what it needs.
 """
 
+import argparse
 import csv
 import glob
 import json
@@ -26,8 +28,16 @@ def f32(x):
     return struct.unpack("f", struct.pack("f", float(x)))[0]
 
 
+def usage_error(what):
+    print(f"stack_check.py: error: {what}", file=sys.stderr)
+    sys.exit(2)
+
+
 def read_reference(run_dir):
-    with open(os.path.join(run_dir, "trace.csv")) as f:
+    path = os.path.join(run_dir, "trace.csv")
+    if not os.path.isfile(path):
+        usage_error(f"{path}: no such file (a runner output folder has trace.csv)")
+    with open(path) as f:
         r = csv.reader(f)
         header = next(r)
         sm_cols = [i for i, h in enumerate(header) if h.startswith("m_") or h.startswith("s_")]
@@ -59,18 +69,26 @@ def read_stack(stack_dir):
     tool = shutil.which("iac-tool") or os.path.join(root, "build", "services", "iac-tool")
     if mcaps and os.path.exists(tool):
         layout = os.path.join(stack_dir, "runner-layout")
-        subprocess.run([tool, "export", mcaps[-1], "--runner-layout", layout], check=True)
+        r = subprocess.run([tool, "export", mcaps[-1], "--runner-layout", layout])
+        if r.returncode != 0:
+            print(f"stack_check.py: error: iac-tool export {mcaps[-1]} failed (exit {r.returncode})",
+                  file=sys.stderr)
+            sys.exit(1)
         return read_reference(layout), mcaps[-1]
-    sys.exit(f"stack_check.py: no recording (*.jsonl, or *.mcap with iac-tool) in {stack_dir}")
+    usage_error(f"no recording (*.jsonl, or *.mcap with iac-tool) in {stack_dir}")
 
 
-def main():
-    if len(sys.argv) != 3:
-        sys.exit(__doc__)
-    stack, path = read_stack(sys.argv[1])
-    ref = read_reference(sys.argv[2])
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="stack_check.py", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("stack_dir", metavar="STACK_DIR")
+    ap.add_argument("reference", metavar="REFERENCE_RUN_DIR")
+    a = ap.parse_args(argv)
+    stack, path = read_stack(a.stack_dir)
+    ref = read_reference(a.reference)
     if not stack:
-        sys.exit(f"stack_check.py: {path}: no transition recorded")
+        print(f"stack_check.py: error: {path}: no transition recorded", file=sys.stderr)
+        return 1
     for step in sorted(stack):
         if step not in ref:
             print(f"stack_check: step {step} of the stack is beyond the reference run ({len(ref)} steps)")
