@@ -44,3 +44,8 @@ add_test(NAME experiment_smoke
          COMMAND ${PROJECT_SOURCE_DIR}/tests/experiments/experiment_smoke.sh
                  $<TARGET_FILE:iac-experiment> ${PROJECT_SOURCE_DIR}/services/experiments/figures.py)
 set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)
+
+# The command-line contract of every program and script (docs/cli.md).
+add_test(NAME cli_contract COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/cli_contract.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(cli_contract PROPERTIES TIMEOUT 300)
+iac_test(tools_test SOURCES unit/tools_test.cc LIBS iac_tools)
