@@ -1,6 +1,7 @@
 #include "common/dds/json.h"
 
 #include "common/dds/convert.h"
+#include "common/dds/status.h"
 
 namespace iac::dds {
 namespace {
@@ -108,10 +109,10 @@ nlohmann::json ToJson(const iac_msgs_LearningProgress& m) {
 
 nlohmann::json ToJson(const iac_msgs_ServiceStatus& m) {
   return {{"service", View(m.service)},
-          {"role", View(m.role)},
+          {"role", ToString(RoleOf(m))},
           {"run_id", View(m.run_id)},
           {"step", m.step},
-          {"state", View(m.state)},
+          {"state", ToString(StateOf(m))},
           {"heartbeat", m.heartbeat},
           {"received", m.received},
           {"published", m.published},

@@ -16,6 +16,49 @@
 #endif
 
 namespace iac::dds {
+namespace {
+
+// Holds mu_ as the dispatching thread for one scope.
+class Own {
+ public:
+  Own(std::unique_lock<std::mutex>& lock, std::atomic<std::thread::id>& owner)
+      : lock_(lock), owner_(owner) {
+    lock_.lock();
+    owner_.store(std::this_thread::get_id());
+  }
+  ~Own() {
+    owner_.store(std::thread::id{});
+    lock_.unlock();
+  }
+  Own(const Own&) = delete;
+  Own& operator=(const Own&) = delete;
+
+ private:
+  std::unique_lock<std::mutex>& lock_;
+  std::atomic<std::thread::id>& owner_;
+};
+
+template <class Duration>
+std::chrono::steady_clock::duration Ticks(Duration d) {
+  return std::chrono::duration_cast<std::chrono::steady_clock::duration>(d);
+}
+
+std::chrono::steady_clock::duration Seconds(double s) {
+  return Ticks(std::chrono::duration<double>(s));
+}
+
+// The roles of --stack; throws ConfigError for an unknown one.
+std::vector<Role> ParseStack(const std::vector<std::string>& stack) {
+  std::vector<Role> roles;
+  for (const std::string& r : stack) {
+    const std::optional<Role> role = RoleFromString(r);
+    if (!role || *role == Role::kTool) throw ConfigError("--stack", "unknown role '" + r + "'");
+    roles.push_back(*role);
+  }
+  return roles;
+}
+
+}  // namespace
 
 std::string DefaultDdsConfig() { return IAC_DEFAULT_DDS_CONFIG; }
 
@@ -87,12 +130,7 @@ Experiment PrepareService(ServiceOptions& o, const std::string& role) {
   if (o.name.empty()) o.name = role;
   if (!(o.linger >= 0)) throw ConfigError("--linger", "must be at least 0");
   if (!(o.heartbeat > 0)) throw ConfigError("--heartbeat", "must be positive");
-  for (const std::string& r : o.stack) {
-    const auto known = {kWorldBridge, kPredictor, kAssessor, kSelector, kRecorder};
-    if (std::find(known.begin(), known.end(), r) == known.end()) {
-      throw ConfigError("--stack", "unknown role '" + r + "'");
-    }
-  }
+  ParseStack(o.stack);
   Experiment e = LoadExperiment(
       o.config_file.empty() ? std::nullopt : std::optional<std::filesystem::path>(o.config_file),
       o.sets);
@@ -129,11 +167,12 @@ void SignalWatcher::OnSignal(std::function<void(int)> f) {
   f_ = std::move(f);
 }
 
-Service::Service(std::string role, const ServiceOptions& opts, const Experiment& config)
+Service::Service(Role role, const ServiceOptions& opts, const Experiment& config)
     : opts_(opts),
       config_(config),
-      role_(std::move(role)),
-      name_(opts.name.empty() ? role_ : opts.name),
+      role_(role),
+      stack_(ParseStack(opts.stack)),
+      name_(opts.name.empty() ? std::string(ToString(role)) : opts.name),
       run_id_(config.run_id),
       participant_(static_cast<dds_domainid_t>(opts.domain)),
       waitset_(participant_),
@@ -141,9 +180,11 @@ Service::Service(std::string role, const ServiceOptions& opts, const Experiment&
       listener_(&Service::OnDataAvailable, this),
       status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
       status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)) {
+  heartbeat_period_ = Seconds(opts_.heartbeat);
+  linger_ = Seconds(opts_.linger);
   waitset_.Attach(wake_guard_.get(), 0);
   if (opts_.batch_ms > 0) EnableWriteBatching();
-  spdlog::info("{} '{}' of run '{}' on domain {}", role_, name_, run_id_, opts.domain);
+  spdlog::info("{} '{}' of run '{}' on domain {}", ToString(role_), name_, run_id_, opts.domain);
 }
 
 Service::~Service() = default;
@@ -195,14 +236,15 @@ void Service::Dispatch() noexcept {
   }
 }
 
-bool Service::InStack(std::string_view role) const {
-  return std::find(opts_.stack.begin(), opts_.stack.end(), role) != opts_.stack.end();
+bool Service::InStack(Role role) const {
+  return std::find(stack_.begin(), stack_.end(), role) != stack_.end();
 }
 
 void Service::RequireReaders(const WriterBase& w, TopicId topic) {
   Requirement req{&w, topic, {}};
-  for (std::string_view r : Info(topic).readers) {
-    if (r != role_ && InStack(r)) req.tags.push_back(ReaderTag(r, run_id_));
+  for (std::string_view text : Info(topic).readers) {
+    const std::optional<Role> r = RoleFromString(text);
+    if (r && *r != role_ && InStack(*r)) req.tags.push_back(ReaderTag(*r, run_id_));
   }
   requirements_.push_back(std::move(req));
 }
@@ -266,12 +308,12 @@ void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reaso
   }
 }
 
-void Service::SetState(const std::string& state) {
+void Service::SetState(State state) {
   if (state == state_) return;
   FlushDeferred();  // what was written before the change goes first
-  spdlog::info("state {} -> {} (step {})", state_, state, step_);
+  spdlog::info("state {} -> {} (step {})", ToString(state_), ToString(state), step_);
   state_ = state;
-  if (state_ == "done") {
+  if (state_ == State::kDone) {
     done_at_ = std::chrono::steady_clock::now();
     Wake();  // Run() times the linger from now
   }
@@ -281,10 +323,10 @@ void Service::SetState(const std::string& state) {
 void Service::PublishStatus() {
   iac_msgs_ServiceStatus m{};
   m.service = Str(name_);
-  m.role = Str(role_);
+  m.role = ToWire(role_);
   m.run_id = Str(run_id_);
   m.step = step_;
-  m.state = Str(state_);
+  m.state = ToWire(state_);
   m.heartbeat = ++heartbeat_;
   m.received = received_;
   m.published = published_;
@@ -296,89 +338,92 @@ void Service::PublishStatus() {
 }
 
 int Service::Run() {
-  using Clock = std::chrono::steady_clock;
-  const auto period =
-      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opts_.heartbeat));
-  const auto linger =
-      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(opts_.linger));
-  auto next_beat = Clock::now();
-  int code = 0;
   std::unique_lock<std::mutex> lock(mu_, std::defer_lock);
-  // Holds mu_ as the dispatching thread for one scope.
-  struct Own {
-    std::unique_lock<std::mutex>& lock;
-    std::atomic<std::thread::id>& owner;
-    explicit Own(std::unique_lock<std::mutex>& l, std::atomic<std::thread::id>& o)
-        : lock(l), owner(o) {
-      lock.lock();
-      owner.store(std::this_thread::get_id());
-    }
-    ~Own() {
-      owner.store(std::thread::id{});
-      lock.unlock();
-    }
-  };
+  int code = 0;
   try {
     {
       const Own own(lock, owner_);
       dispatching_ = true;
     }
-    for (;;) {
-      Clock::time_point until;
-      {
-        const Own own(lock, owner_);
-        if (!failure_.empty()) throw std::runtime_error(failure_);
-        if (stop_.load()) {
-          dispatching_ = false;
-          SetState("stopping");
-          break;
-        }
-        auto now = Clock::now();
-        if (now >= next_beat) {
-          PublishStatus();
-          next_beat = now + period;
-        }
-        if (state_ == "starting" && Prepared() && WritersMatched()) {
-          SetState("ready");
-          OnReady();
-        }
-        pending_.store(false);
-        Poll();
-        Drain();
-        now = Clock::now();
-        if (state_ == "done" && now - done_at_ >= linger) {
-          dispatching_ = false;
-          break;
-        }
-        FlushDeferred();
-        until = next_beat;
-        if (!deferred_.empty()) {
-          until =
-              std::min(until, now + std::chrono::duration_cast<Clock::duration>(
-                                        std::chrono::duration<double, std::milli>(opts_.batch_ms)));
-        }
-        if (state_ == "starting") until = std::min(until, now + std::chrono::milliseconds(20));
-        if (state_ == "done") until = std::min(until, done_at_ + linger);
-      }
-      // A listener that found mu_ taken left a note: poll again now.
-      if (pending_.load()) continue;
-      const auto wait = std::max<Clock::duration>(until - Clock::now(), Clock::duration::zero());
-      waitset_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count());
-      wake_guard_.TakeTriggered();
-    }
+    Loop(lock);
   } catch (const std::exception& e) {
     const Own own(lock, owner_);
-    dispatching_ = false;
-    spdlog::error("failed: {}", e.what());
-    message_ = std::string("failed: ") + e.what();
+    Fail(e.what());
     code = 1;
-    try {
-      state_ = "failed";
-      PublishStatus();
-    } catch (const std::exception&) {
-    }
   }
   const Own own(lock, owner_);
+  Finish();
+  return code;
+}
+
+void Service::Loop(std::unique_lock<std::mutex>& lock) {
+  Clock::time_point next_beat = Clock::now();
+  for (;;) {
+    std::optional<Clock::time_point> until;
+    {
+      const Own own(lock, owner_);
+      until = Turn(next_beat);
+    }
+    if (!until) return;
+    // A listener that found mu_ taken left a note: poll again now.
+    if (pending_.load()) continue;
+    const auto wait = std::max<Clock::duration>(*until - Clock::now(), Clock::duration::zero());
+    waitset_.Wait(std::chrono::duration_cast<std::chrono::nanoseconds>(wait).count());
+    wake_guard_.TakeTriggered();
+  }
+}
+
+std::optional<Service::Clock::time_point> Service::Turn(Clock::time_point& next_beat) {
+  if (!failure_.empty()) throw std::runtime_error(failure_);
+  if (stop_.load()) {
+    dispatching_ = false;
+    SetState(State::kStopping);
+    return std::nullopt;
+  }
+  Clock::time_point now = Clock::now();
+  if (now >= next_beat) {
+    PublishStatus();
+    next_beat = now + heartbeat_period_;
+  }
+  if (state_ == State::kStarting && Prepared() && WritersMatched()) {
+    SetState(State::kReady);
+    OnReady();
+  }
+  pending_.store(false);
+  Poll();
+  Drain();
+  now = Clock::now();
+  if (state_ == State::kDone && now - done_at_ >= linger_) {
+    dispatching_ = false;
+    return std::nullopt;
+  }
+  FlushDeferred();
+  return NextWake(now, next_beat);
+}
+
+Service::Clock::time_point Service::NextWake(Clock::time_point now,
+                                             Clock::time_point next_beat) const {
+  Clock::time_point until = next_beat;
+  if (!deferred_.empty()) {
+    until = std::min(until, now + Ticks(std::chrono::duration<double, std::milli>(opts_.batch_ms)));
+  }
+  if (state_ == State::kStarting) until = std::min(until, now + std::chrono::milliseconds(20));
+  if (state_ == State::kDone) until = std::min(until, done_at_ + linger_);
+  return until;
+}
+
+void Service::Fail(const std::string& what) noexcept {
+  dispatching_ = false;
+  spdlog::error("failed: {}", what);
+  try {
+    message_ = "failed: " + what;
+    state_ = State::kFailed;
+    PublishStatus();
+  } catch (const std::exception&) {
+  }
+}
+
+void Service::Finish() noexcept {
   try {
     FlushDeferred();
   } catch (const std::exception& e) {
@@ -386,7 +431,6 @@ int Service::Run() {
   }
   spdlog::info("exiting: step {}, received {}, published {}, refused {}", step_, received_,
                published_, refused_);
-  return code;
 }
 
 int ServiceMain(

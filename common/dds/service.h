@@ -19,6 +19,7 @@
 
 #include "common/config/config.h"
 #include "common/dds/dds.h"
+#include "common/dds/status.h"
 #include "common/dds/topics.h"
 
 namespace iac::dds {
@@ -96,7 +97,8 @@ class SignalWatcher {
 // thread at a time in Poll(), Prepared() and OnReady().
 class Service {
  public:
-  Service(std::string role, const ServiceOptions& opts, const Experiment& config);
+  // Throws ConfigError for an unknown role in opts.stack.
+  Service(Role role, const ServiceOptions& opts, const Experiment& config);
   virtual ~Service();
   Service(const Service&) = delete;
   Service& operator=(const Service&) = delete;
@@ -107,7 +109,7 @@ class Service {
   // Asks Run() to return soon. Thread-safe (not async-signal-safe).
   void RequestStop();
 
-  const std::string& role() const { return role_; }
+  Role role() const { return role_; }
   const std::string& run_id() const { return run_id_; }
   std::uint64_t refused() const { return refused_; }
 
@@ -136,7 +138,7 @@ class Service {
   // are lost for good. Queued into the readers' histories, nothing is.
   template <class T>
   Reader<T> AddReader(const Topic<T>& topic) {
-    if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == kRecorder) {
+    if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == Role::kRecorder) {
       Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
       waitset_.Attach(r.condition(), 1);
       return r;
@@ -168,11 +170,14 @@ class Service {
   void CountPublished(std::uint64_t n = 1) { published_ += n; }
   void set_step(std::uint64_t step) { step_ = step; }
   void set_progress_age(std::uint64_t age) { progress_age_ = age; }
-  // "running" once the run has begun here, "done" once this service's part
-  // of it is complete (then it lingers and Run() returns).
-  void SetState(const std::string& state);
-  const std::string& state() const { return state_; }
-  bool InStack(std::string_view role) const;
+  // kRunning once the run has begun here, kDone once this service's part
+  // of it is complete (then it lingers and Run() returns). Logs the change
+  // and publishes the status at once.
+  void SetState(State state);
+  State state() const { return state_; }
+  // The roles of the run (--stack), in their order.
+  const std::vector<Role>& stack() const { return stack_; }
+  bool InStack(Role role) const;
   // Sends the status now (also done every heartbeat period).
   void PublishStatus();
 
@@ -181,7 +186,8 @@ class Service {
 
   ServiceOptions opts_;
   Experiment config_;
-  std::string role_;
+  Role role_;
+  std::vector<Role> stack_;
   std::string name_;
   std::string run_id_;
   Participant participant_;    // first member: deleted last
@@ -200,6 +206,23 @@ class Service {
   void Drain();
   void Wake() noexcept;
 
+  using Clock = std::chrono::steady_clock;
+  // Run()'s loop: turns, and waits between them, until a turn says stop.
+  // `lock` is mu_'s, unlocked between turns.
+  void Loop(std::unique_lock<std::mutex>& lock);
+  // One turn, mu_ held: the heartbeat, the readiness check, a Poll(), the
+  // deferred writers' flush. Returns when to wake for the next turn, or
+  // nullopt once Run() must return (a stop request, the linger over).
+  // Throws what a listener's Poll() threw.
+  std::optional<Clock::time_point> Turn(Clock::time_point& next_beat);
+  // The earliest of the next heartbeat, the next deferred flush, the next
+  // readiness check (while starting) and the end of the linger.
+  Clock::time_point NextWake(Clock::time_point now, Clock::time_point next_beat) const;
+  // Reports a failure: logs it, keeps it as the message, publishes kFailed.
+  void Fail(const std::string& what) noexcept;
+  // Sends what the deferred writers hold and logs the counts.
+  void Finish() noexcept;
+
   std::mutex mu_;                         // the service's state; see the class comment
   std::atomic<std::thread::id> owner_{};  // the thread holding mu_ for Poll()
   std::atomic<bool> pending_{false};      // data came in since the last Poll()
@@ -215,12 +238,13 @@ class Service {
   std::vector<WriterBase*> deferred_;
   void FlushDeferred();
   std::atomic<bool> stop_{false};
-  std::string state_ = "starting";
+  State state_ = State::kStarting;
   std::uint64_t step_ = 0, heartbeat_ = 0, received_ = 0, published_ = 0, refused_ = 0;
   std::uint64_t progress_age_ = 0;
   std::string message_;
-  std::chrono::steady_clock::time_point done_at_{};
-  std::chrono::steady_clock::time_point last_wait_log_{};
+  Clock::duration heartbeat_period_{}, linger_{};
+  Clock::time_point done_at_{};
+  Clock::time_point last_wait_log_{};
 };
 
 // The whole of a service's main(): parses the options (plus those

@@ -1,4 +1,4 @@
-// The topics of the stack (DESIGN §4; docs/topics.md is the table in prose):
+// The topics of the stack (docs/topics.md is the table in prose):
 // their names, types, QoS profiles and which service roles read them, so that
 // a writer can tell when every reader the run needs has matched it.
 #pragma once
@@ -9,11 +9,13 @@
 #include <vector>
 
 #include "common/dds/dds.h"
+#include "common/dds/status.h"
 #include "idl/iac.h"
 
 namespace iac::dds {
 
-// The service roles (DESIGN §4's table).
+// The service roles' text (ToString(Role)): on the command line (--stack),
+// in the topic table and in reader tags.
 inline constexpr std::string_view kWorldBridge = "world_bridge";
 inline constexpr std::string_view kPredictor = "predictor";
 inline constexpr std::string_view kAssessor = "assessor";
@@ -51,6 +53,9 @@ Qos TopicQos(TopicId id);
 // The user data a reader of `role` in run `run_id` declares, and the test
 // a writer applies to it.
 std::string ReaderTag(std::string_view role, std::string_view run_id);
+inline std::string ReaderTag(Role role, std::string_view run_id) {
+  return ReaderTag(ToString(role), run_id);
+}
 
 #define IAC_DDS_TOPIC(T, ID)                                                \
   template <>                                                               \

@@ -14,7 +14,7 @@ constexpr auto kPatience = std::chrono::seconds(10);
 }  // namespace
 
 Assessor::Assessor(const dds::ServiceOptions& opts, const Experiment& config)
-    : Service(std::string(dds::kAssessor), opts, config),
+    : Service(dds::Role::kAssessor, opts, config),
       error_topic_(dds::MakeTopic<iac_msgs_PredictionError>(participant_)),
       error_reader_(AddReader(error_topic_)),
       split_topic_(dds::MakeTopic<iac_msgs_RegionSplit>(participant_)),
@@ -147,7 +147,7 @@ void Assessor::Process() {
       }
     }
     errors_.erase(head);
-    if (state() == "ready") SetState("running");
+    if (state() == dds::State::kReady) SetState(dds::State::kRunning);
     ++next_step_;
     set_step(next_step_);
     // Splits whose step is over were never claimed by an error.
@@ -159,7 +159,7 @@ void Assessor::Process() {
         ++it;
       }
     }
-    if (config_.steps != 0 && next_step_ == config_.steps) SetState("done");
+    if (config_.steps != 0 && next_step_ == config_.steps) SetState(dds::State::kDone);
   }
 }
 

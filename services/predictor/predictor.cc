@@ -9,7 +9,7 @@ namespace iac::svc {
 using dds::TopicId;
 
 Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config)
-    : Service(std::string(dds::kPredictor), opts, config),
+    : Service(dds::Role::kPredictor, opts, config),
       spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
       spec_reader_(AddReader(spec_topic_)),
       transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
@@ -66,7 +66,7 @@ void Predictor::TakeTransitions() {
 
 void Predictor::Learn(const iac_msgs_Transition& m) {
   const LearnResult r = learner_->Learn(dds::Values(m.sm), dds::Values(m.s_next), m.step);
-  if (state() == "ready") SetState("running");
+  if (state() == dds::State::kReady) SetState(dds::State::kRunning);
   // The split first, so that the assessor, which needs it to apply the error
   // that caused it, rarely has to wait.
   if (r.split) {
@@ -92,7 +92,7 @@ void Predictor::Learn(const iac_msgs_Transition& m) {
   }
   ++next_step_;
   set_step(next_step_);
-  if (steps_ != 0 && next_step_ == steps_) SetState("done");
+  if (steps_ != 0 && next_step_ == steps_) SetState(dds::State::kDone);
 }
 
 void Predictor::PublishStats(RegionId id, std::uint64_t step, std::uint32_t step_samples) {

@@ -62,7 +62,7 @@ std::string RecordingFileName(const std::string& out, bool split, std::uint64_t 
 
 Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
                    const RecorderOptions& ro)
-    : Service(std::string(dds::kRecorder), opts, config), ro_(ro) {
+    : Service(dds::Role::kRecorder, opts, config), ro_(ro) {
   jsonl_ = std::filesystem::path(ro_.out).extension() == ".jsonl";
   if (ro_.compression != "zstd" && ro_.compression != "none") {
     throw ConfigError("--compression", "must be zstd or none, got '" + ro_.compression + "'");
@@ -171,13 +171,13 @@ RecorderCounts Recorder::counts() const {
 }
 
 bool Recorder::StackDone() const {
-  for (const std::string& role : opts_.stack) {
-    if (role == dds::kRecorder) continue;
+  for (const dds::Role role : stack()) {
+    if (role == dds::Role::kRecorder) continue;
     bool seen = false;
     for (const auto& [name, rs] : services_) {
       if (rs.first != role) continue;
       seen = true;
-      if (rs.second != "done") return false;
+      if (rs.second != dds::State::kDone) return false;
     }
     if (!seen) return false;
   }
@@ -215,8 +215,7 @@ void Recorder::Poll() {
           dds::DecodedSample s(t.raw.desc, bytes);
           const auto& m = s.as<iac_msgs_ServiceStatus>();
           if (dds::View(m.run_id) == run_id_) {
-            services_[std::string(dds::View(m.service))] = {std::string(dds::View(m.role)),
-                                                            std::string(dds::View(m.state))};
+            services_[std::string(dds::View(m.service))] = {dds::RoleOf(m), dds::StateOf(m)};
           }
         } catch (const dds::CdrError& e) {
           spdlog::warn("an undecodable ServiceStatus: {}", e.what());
@@ -278,13 +277,13 @@ void Recorder::Poll() {
       stats_received_ = received_;
     }
   }
-  if (state() == "ready" && sensor_states_ > 0) SetState("running");
-  if (state() == "running" && StackDone() && now - last_sample_ >= kQuiet) {
+  if (state() == dds::State::kReady && sensor_states_ > 0) SetState(dds::State::kRunning);
+  if (state() == dds::State::kRunning && StackDone() && now - last_sample_ >= kQuiet) {
     std::unique_lock<std::mutex> lock(mu_);
     // Done once everything taken is on disk (the writer thread drains the queue).
     if (queue_.empty()) {
       lock.unlock();
-      SetState("done");
+      SetState(dds::State::kDone);
     }
   }
 }

@@ -107,7 +107,7 @@ class Recorder final : public dds::Service {
   std::vector<std::unique_ptr<Topic>> topics_;
   std::map<dds_instance_handle_t, std::uint32_t> writer_ids_;  // receive thread
   std::uint32_t next_writer_ = 0;
-  std::map<std::string, std::pair<std::string, std::string>> services_;  // name -> (role, state)
+  std::map<std::string, std::pair<dds::Role, dds::State>> services_;  // name -> (role, state)
   std::chrono::steady_clock::time_point last_sample_;
   std::uint64_t sensor_states_ = 0;  // data samples (all but ServiceStatus)
   std::uint64_t received_ = 0;

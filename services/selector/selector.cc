@@ -13,7 +13,7 @@ namespace iac::svc {
 using dds::TopicId;
 
 Selector::Selector(const dds::ServiceOptions& opts, const Experiment& config, Mode mode)
-    : Service(std::string(dds::kSelector), opts, config),
+    : Service(dds::Role::kSelector, opts, config),
       mode_(mode),
       spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
       spec_reader_(AddReader(spec_topic_)),
@@ -63,11 +63,11 @@ void Selector::TakeSpec() {
 
 void Selector::TakeStatus() {
   status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
-    if (started_ || dds::View(m.run_id) != run_id_ || dds::View(m.role) != dds::kWorldBridge)
+    if (started_ || dds::View(m.run_id) != run_id_ || dds::RoleOf(m) != dds::Role::kWorldBridge)
       return;
-    const std::string_view state = dds::View(m.state);
+    const dds::State state = dds::StateOf(m);
     // The world's step is the command it waits for once the run is on.
-    if (state == "running" || state == "done") world_step_ = m.step;
+    if (state == dds::State::kRunning || state == dds::State::kDone) world_step_ = m.step;
   });
 }
 
@@ -493,11 +493,11 @@ void Selector::ReplayEarly() {
 }
 
 void Selector::Advance() {
-  if (!policy_ || state() == "starting" || state() == "done") return;
+  if (!policy_ || state() == dds::State::kStarting || state() == dds::State::kDone) return;
   for (;;) {
     if (!in_flight_) {
       if (steps_ != 0 && t_ >= steps_) {
-        SetState("done");
+        SetState(dds::State::kDone);
         return;
       }
       if (!sensors_.count(t_)) return;
@@ -542,7 +542,7 @@ void Selector::Decide() {
   } else {
     in_flight_ = true;
   }
-  if (state() == "ready") SetState("running");
+  if (state() == dds::State::kReady) SetState(dds::State::kRunning);
 }
 
 bool Selector::ApplyStep() {
@@ -614,7 +614,7 @@ void Selector::ApplyFreeSplits() {
 }
 
 void Selector::AdvanceFree() {
-  if (!policy_ || state() == "starting" || state() == "done") return;
+  if (!policy_ || state() == dds::State::kStarting || state() == dds::State::kDone) return;
   ApplyFreeSplits();
   if (steps_ != 0 && t_ >= steps_) {
     // Done once the progress of the last step is in.
@@ -624,7 +624,7 @@ void Selector::AdvanceFree() {
           "free-running: {} decisions, progress age mean {:.1f}, max {} steps", decisions_,
           decisions_ ? static_cast<double>(age_sum_) / static_cast<double>(decisions_) : 0.0,
           age_max_);
-      SetState("done");
+      SetState(dds::State::kDone);
     }
     return;
   }

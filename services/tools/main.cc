@@ -3,6 +3,7 @@
 #include <iostream>
 
 #include "common/dds/service.h"
+#include "services/tools/status.h"
 #include "services/tools/tools.h"
 
 int main(int argc, char** argv) {
@@ -79,12 +80,15 @@ int main(int argc, char** argv) {
   exp->add_option("--runner-layout", runner_dir,
                   "write DIR/trace.csv and DIR/splits.csv as iac-run does (docs/runner.md)");
 
+  const StatusCommand status(app);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e) == 0 ? 0 : 2;
   }
   try {
+    if (status.parsed()) return status.Run(std::cout);
     if (*info) return Info(file, json, std::cout);
     if (*cat) return Cat(file, filter, limit, std::cout);
     if (*echo) return Echo(live, topic, count, timeout, std::cout);

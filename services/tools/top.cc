@@ -237,8 +237,8 @@ int Top(const TopOptions& o, std::ostream& out) {
     });
     status_r.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
       auto& s = v.services[std::string(dds::View(m.service))];
-      s.role = dds::View(m.role);
-      s.state = dds::View(m.state);
+      s.role = dds::ToString(dds::RoleOf(m));
+      s.state = dds::ToString(dds::StateOf(m));
       s.message = dds::View(m.message);
       s.step = m.step;
       s.received = m.received;

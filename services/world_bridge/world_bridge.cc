@@ -17,7 +17,7 @@ WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& conf
 
 WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& config,
                          std::unique_ptr<World> world)
-    : Service(std::string(dds::kWorldBridge), opts, config),
+    : Service(dds::Role::kWorldBridge, opts, config),
       world_(std::move(world)),
       steps_(config.steps),
       spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
@@ -54,8 +54,8 @@ void WorldBridge::Poll() {
 void WorldBridge::TakeStatus() {
   status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
     if (dds::View(m.run_id) != run_id_) return;  // another run's heartbeat
-    const std::string role(dds::View(m.role));
-    peer_state_[role] = std::string(dds::View(m.state));
+    const dds::Role role = dds::RoleOf(m);
+    peer_state_[role] = dds::StateOf(m);
     auto [pid, fresh] = peer_pid_.try_emplace(std::string(dds::View(m.service)), m.pid);
     if (!fresh && pid->second != m.pid) {
       // E.g. a selector that was killed and started again: it resumes from
@@ -63,28 +63,31 @@ void WorldBridge::TakeStatus() {
       spdlog::info(
           "{} '{}' is a new process (pid {}, was {}), state {}; the world waits for "
           "the command of step {}",
-          role, dds::View(m.service), m.pid, pid->second, dds::View(m.state), t_);
+          dds::ToString(role), dds::View(m.service), m.pid, pid->second,
+          dds::ToString(dds::StateOf(m)), t_);
       pid->second = m.pid;
     }
   });
 }
 
 bool WorldBridge::PeersReady() const {
-  for (const std::string& role : opts_.stack) {
-    if (role == dds::kWorldBridge) continue;
+  for (const dds::Role role : stack()) {
+    if (role == dds::Role::kWorldBridge) continue;
     const auto it = peer_state_.find(role);
     if (it == peer_state_.end()) return false;
-    if (it->second != "ready" && it->second != "running" && it->second != "done") return false;
+    const dds::State s = it->second;
+    if (s != dds::State::kReady && s != dds::State::kRunning && s != dds::State::kDone)
+      return false;
   }
   return true;
 }
 
 void WorldBridge::MaybeStart() {
-  if (started_ || state() != "ready" || !PeersReady()) return;
+  if (started_ || state() != dds::State::kReady || !PeersReady()) return;
   started_ = true;
-  SetState("running");
+  SetState(dds::State::kRunning);
   if (steps_ == 0) {
-    SetState("done");
+    SetState(dds::State::kDone);
     return;
   }
   spdlog::info("every service of the stack is ready: starting the run");
@@ -153,7 +156,7 @@ void WorldBridge::TakeCommands() {
       // deploy/bench-stack reads this line.
       spdlog::info("run complete: {} steps in {:.3f} s, {:.1f} steps/s", t_, secs,
                    secs > 0 ? static_cast<double>(t_) / secs : 0.0);
-      SetState("done");
+      SetState(dds::State::kDone);
     }
   });
 }

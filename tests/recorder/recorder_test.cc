@@ -40,11 +40,11 @@ struct Publisher {
   }
   void Status(std::uint64_t heartbeat, const std::string& run) {
     iac_msgs_ServiceStatus m{};
-    const std::string name = "tester", role = "tester", state = "running", empty;
+    const std::string name = "tester", empty;
     m.service = dds::Str(name);
-    m.role = dds::Str(role);
+    m.role = dds::ToWire(dds::Role::kTool);
     m.run_id = dds::Str(run);
-    m.state = dds::Str(state);
+    m.state = dds::ToWire(dds::State::kRunning);
     m.message = dds::Str(empty);
     m.heartbeat = heartbeat;
     status.Write(m);
