@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # Tests deploy/iac-stack (up, status, logs, down, run, and its failures) on
-# stand-ins for the five services: small shell scripts with the services'
-# names that log what the real ones log, so the launcher's process handling is
-# checked without DDS. The real stack runs in the integration tests and in
-# the main job.
+# stand-ins for the five services and for iac-tool: small shell scripts with
+# their names. A stand-in service logs what the real one logs and "publishes"
+# its status as a file in $FAKE_STATUS (role, run, state, step, pid); the
+# stand-in `iac-tool status` prints those files as the real one prints the
+# ServiceStatus topic. So the launcher's process handling, and its use of
+# the reported states and steps, are checked without DDS. The real stack
+# runs in the integration tests and in the main job.
 #
 #   tests/deploy/launcher_fake_stack.sh PATH/TO/iac-run
 set -euo pipefail
@@ -34,30 +37,49 @@ check() {
 export IAC_BUILD_DIR=$TMP/build
 mkdir -p "$IAC_BUILD_DIR/services/runner"
 ln -s "$(realpath "$RUNNER")" "$IAC_BUILD_DIR/services/runner/iac-run"
+export FAKE_STATUS=$TMP/status
+mkdir -p "$FAKE_STATUS"
 cat >"$TMP/fake" <<'EOF'
 #!/usr/bin/env bash
 # A stand-in service: logs its command line and environment, reports ready,
-# records (recorder) or steps (world bridge), stops on SIGTERM.
+# records (recorder) or steps (world bridge), stops on SIGTERM. Its status
+# goes to $FAKE_STATUS/NAME, except with FAKE_SILENT=BINARY: that one logs
+# that it is ready but reports nothing.
 name=$(basename "$0")
+role=${name#iac-}
+role=${role//-/_}
 echo "argv: $*"
 echo "env: CYCLONEDDS_URI=$CYCLONEDDS_URI"
-out="" steps=0 prev=""
+out="" steps=0 run="" prev=""
 for a in "$@"; do
   [[ $prev == --out ]] && out=$a
+  [[ $prev == --run-id ]] && run=$a
   [[ $prev == --config ]] && steps=$(sed -n 's/^  "steps": \([0-9]*\).*/\1/p' "$a")
   prev=$a
 done
+# report STATE STEP: what the real service publishes on ServiceStatus (and
+# logs, on a change).
+cur=""
+report() {
+  [[ -n $cur && $cur != "$1" ]] && echo "state $cur -> $1 (step $2)"
+  cur=$1
+  [[ "${FAKE_SILENT:-}" == "$name" ]] && return
+  echo "$role $run $1 $2 $$" >"$FAKE_STATUS/$role.tmp"
+  mv "$FAKE_STATUS/$role.tmp" "$FAKE_STATUS/$role"
+}
 [[ "${FAKE_FAIL:-}" == "$name" ]] && { echo "iac-x: error: steps: bad"; exit 2; }
-if [[ "${FAKE_STUBBORN:-}" == "$name" ]]; then trap '' TERM; else trap 'echo "state ready -> stopping (step 0)"; exit 0' TERM; fi
+if [[ "${FAKE_STUBBORN:-}" == "$name" ]]; then trap '' TERM; else trap 'report stopping 0; exit 0' TERM; fi
+report starting 0
 sleep 0.2
-echo "state starting -> ready (step 0)"
+report ready 0
 if [[ $name == iac-world-bridge ]]; then
-  echo "state ready -> running (step 0)"
+  report running 0
   for ((i = 1; i <= steps; i++)); do
-    echo "step $i"
+    report running "$i"
     sleep 0.01
   done
-  echo "state running -> done (step $steps)"
+  report done "$steps"
+  sleep 1  # the linger
   exit 0
 fi
 while :; do
@@ -66,6 +88,28 @@ while :; do
 done
 EOF
 chmod +x "$TMP/fake"
+# The stand-in `iac-tool status`: the statuses of the run --run-id names, as
+# `iac-tool status` prints them; its command line goes to $FAKE_STATUS.args.
+cat >"$IAC_BUILD_DIR/services/iac-tool" <<'EOF'
+#!/usr/bin/env bash
+[[ $1 == status ]] || exit 2
+echo "$*" >"$FAKE_STATUS.args"
+run="" prev=""
+for a in "$@"; do
+  [[ $prev == --run-id ]] && run=$a
+  prev=$a
+done
+sleep 0.1
+echo "SERVICE ROLE STATE STEP PID MESSAGE"
+for f in "$FAKE_STATUS"/*; do
+  [[ $f == *.tmp ]] && continue
+  read -r role r state step pid <"$f" || continue
+  [[ $r == "$run" ]] || continue
+  kill -0 "$pid" 2>/dev/null || continue  # a heartbeat comes only from a live process
+  echo "$role $role $state $step $pid -"
+done
+EOF
+chmod +x "$IAC_BUILD_DIR/services/iac-tool"
 for s in recorder:iac-recorder predictor:iac-predictor assessor:iac-assessor \
   selector:iac-selector world_bridge:iac-world-bridge; do
   mkdir -p "$IAC_BUILD_DIR/services/${s%%:*}"
@@ -89,13 +133,19 @@ done
 grep -q -- "--out $OUT/fake-1.mcap" "$OUT/logs/recorder.log" || fail "the recorder is not told to write into $OUT"
 [[ $(grep -c '"steps": 100000' "$OUT/experiment.json") == 1 ]] || fail "--set did not reach $OUT/experiment.json"
 
-# status: five alive; logs: one service's log.
+check "the states are read on the up's domain, of its run" \
+  grep -q -- "--domain 201 --run-id fake-1 --dds-config $xml " "$FAKE_STATUS.args"
+
+# status: five alive, with the state and step they report; logs: one
+# service's log.
 if "$STACK" status --out "$OUT" >"$TMP/status.log" 2>&1 &&
   [[ $(grep -c ' alive ' "$TMP/status.log") == 5 ]]; then
   ok "status shows five services alive"
 else
   fail "status: $(cat "$TMP/status.log")"
 fi
+check "status shows the reported state" grep -qE '^selector .* alive +ready +0$' "$TMP/status.log"
+check "status shows the world's step" grep -qE '^world_bridge .* alive +running +[0-9]+$' "$TMP/status.log"
 "$STACK" logs --out "$OUT" -n 50 selector | grep -q 'state starting -> ready' || fail "logs selector"
 
 # A second up on the same folder is refused.
@@ -138,6 +188,16 @@ else
   check "with the end of its log" grep -q 'steps: bad' "$TMP/bad.log"
 fi
 "$STACK" status --out "$OUT" 2>/dev/null | grep -q ' alive ' && fail "services left alive after a failed up"
+
+# A service that logs "ready" but reports nothing is not up: the launcher
+# goes by the reported state, not by the log.
+if FAKE_SILENT=iac-selector "$STACK" up --out "$OUT" --timeout 3 --set steps=100000 >"$TMP/silent.log" 2>&1; then
+  fail "up succeeded with a selector that reports no state"
+else
+  check "a service that reports nothing is named" \
+    grep -q 'service selector did not come up: not up after 3s (state: not heard from)' "$TMP/silent.log"
+fi
+"$STACK" status --out "$OUT" 2>/dev/null | grep -q ' alive ' && fail "services left alive after a silent selector"
 
 # A bad config is refused before anything starts.
 if "$STACK" up --out "$OUT" --set policy.epsilon=7 >"$TMP/cfg.log" 2>&1; then
