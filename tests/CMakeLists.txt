@@ -29,6 +29,10 @@ foreach(t lockstep_test dds_layer_test resume_test)
     IAC_SELECTOR_EXE="$<TARGET_FILE:iac-selector>"
     IAC_RECORDER_EXE="$<TARGET_FILE:iac-recorder>")
 endforeach()
+# dds_layer_test also tests iac-tool status (its board, and the executable).
+target_link_libraries(dds_layer_test PRIVATE iac_tools)
+add_dependencies(dds_layer_test iac-tool)
+target_compile_definitions(dds_layer_test PRIVATE IAC_TOOL_EXE="$<TARGET_FILE:iac-tool>")
 
 # A robot in another network namespace runs a whole experiment with the stack.
 add_test(NAME remote_robot_netns

@@ -1,14 +1,17 @@
 // Tests of the C++ layer over Cyclone DDS (common/dds): errors, conversions
 // and their validation, the QoS profiles' delivery to late joiners, the reader
-// tags of the readiness handshake; and the service executables' command line.
+// tags of the readiness handshake, the service states and roles; the service
+// executables' command line; and iac-tool status.
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <limits>
 #include <map>
+#include <memory>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -17,9 +20,11 @@
 #include "common/dds/dds.h"
 #include "common/dds/json.h"
 #include "common/dds/service.h"
+#include "common/dds/status.h"
 #include "common/dds/topics.h"
 #include "common/worlds/playground.h"
 #include "common/worlds/toy_room.h"
+#include "services/tools/status.h"
 #include "tests/integration/stack.h"
 
 namespace iac::testing {
@@ -167,7 +172,7 @@ TEST_F(DdsLoopbackTest, StreamDeliversEverySampleInOrderAndReaderTagsAreSeen) {
 }
 
 TEST_F(DdsLoopbackTest, LatchedSplitsReachALateJoinerInFullStateOnlyTheLatest) {
-  // Tests the late-joiner history of the profiles (DESIGN §6): every split of
+  // Tests the late-joiner history of the profiles (docs/topics.md): every split of
   // the latched profile, only the latest value per region of the state one.
   dds::Participant a(domain_);
   auto splits_t = dds::MakeTopic<iac_msgs_RegionSplit>(a);
@@ -284,6 +289,262 @@ TEST(ServiceCliTest, EveryServiceHasHelpAndRefusesABadConfigNamingTheField) {
       EXPECT_EQ(p.exit_code(), 2) << role;
     }
   }
+  if (!HasFailure()) std::filesystem::remove_all(dir);
+}
+
+TEST_F(DdsLoopbackTest, ALateProgressReaderGetsTheLatestSampleOfEachRegionOnly) {
+  // Tests what a monitor that joins late receives from iac/learning_progress
+  // (the state profile: TRANSIENT_LOCAL, durability-service KEEP_LAST 1, keyed
+  // by region), on a hand-worked history: region 0 at steps 0-3, its split at
+  // step 4 (three samples: 0, then children 1 and 2), region 1 again at
+  // steps 5 and 6. The late reader gets exactly one sample per region ever
+  // published, the latest: 0 at step 4 (a region that is no leaf any more),
+  // 1 at step 6, 2 at step 4; none of the earlier ones. A second late reader
+  // after one more sample of region 2 gets that one instead.
+  dds::Participant a(domain_);
+  auto lp_t = dds::MakeTopic<iac_msgs_LearningProgress>(a);
+  auto lp_w = dds::MakeWriter(a, lp_t);
+  const std::string run = "r";
+  auto write = [&](RegionId region, std::uint64_t step, std::uint32_t step_samples) {
+    iac_msgs_LearningProgress m{};
+    m.region = region;
+    m.run_id = dds::Str(run);
+    m.step = step;
+    m.progress = static_cast<double>(10 * step + region);
+    m.step_samples = step_samples;
+    lp_w.Write(m);
+  };
+  for (std::uint64_t step = 0; step < 4; ++step) write(0, step, 1);
+  for (RegionId r : {0u, 1u, 2u}) write(r, 4, 3);
+  write(1, 5, 1);
+  write(1, 6, 1);
+
+  // Reads what a new participant's reader gets within 10 s and 300 ms more.
+  auto late_read = [&](std::size_t regions) {
+    dds::Participant late(domain_);
+    auto lt = dds::MakeTopic<iac_msgs_LearningProgress>(late);
+    auto r = dds::MakeReader(late, lt, "");
+    std::map<RegionId, std::vector<std::pair<std::uint64_t, double>>> got;
+    auto take = [&] {
+      r.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
+        got[m.region].push_back({m.step, m.progress});
+      });
+    };
+    EXPECT_TRUE(WaitUntil(10s, [&] {
+      take();
+      return got.size() >= regions;
+    }));
+    std::this_thread::sleep_for(300ms);
+    take();
+    return got;
+  };
+  using Samples = std::vector<std::pair<std::uint64_t, double>>;
+  auto first = late_read(3);
+  EXPECT_EQ(first.size(), 3u);
+  EXPECT_EQ(first[0], (Samples{{4, 40.0}}));
+  EXPECT_EQ(first[1], (Samples{{6, 61.0}}));
+  EXPECT_EQ(first[2], (Samples{{4, 42.0}}));
+
+  write(2, 7, 1);
+  auto second = late_read(3);
+  EXPECT_EQ(second.size(), 3u);
+  EXPECT_EQ(second[0], (Samples{{4, 40.0}}));
+  EXPECT_EQ(second[1], (Samples{{6, 61.0}}));
+  EXPECT_EQ(second[2], (Samples{{7, 72.0}}));
+}
+
+TEST(ServiceStatusTest, StatesAndRolesAreEnumsWithOneNameEach) {
+  // Tests the text form of the IDL enums: each value's name, the inverse,
+  // the refusal of other text, the role names of the topic table, and the
+  // JSON of a ServiceStatus sample (what iac-tool echo and export print).
+  const std::vector<std::pair<dds::State, std::string>> states = {
+      {dds::State::kStarting, "starting"}, {dds::State::kReady, "ready"},
+      {dds::State::kRunning, "running"},   {dds::State::kDone, "done"},
+      {dds::State::kStopping, "stopping"}, {dds::State::kFailed, "failed"}};
+  for (const auto& [s, name] : states) {
+    EXPECT_EQ(dds::ToString(s), name);
+    EXPECT_EQ(dds::StateFromString(name), s);
+  }
+  EXPECT_EQ(static_cast<int>(dds::ToWire(dds::State::kFailed)), 5);
+  const std::vector<std::pair<dds::Role, std::string_view>> roles = {
+      {dds::Role::kWorldBridge, dds::kWorldBridge}, {dds::Role::kPredictor, dds::kPredictor},
+      {dds::Role::kAssessor, dds::kAssessor},       {dds::Role::kSelector, dds::kSelector},
+      {dds::Role::kRecorder, dds::kRecorder},       {dds::Role::kTool, "tool"}};
+  for (const auto& [r, name] : roles) {
+    EXPECT_EQ(dds::ToString(r), name);
+    EXPECT_EQ(dds::RoleFromString(name), r);
+  }
+  EXPECT_EQ(dds::ToString(dds::Role::kWorldBridge), "world_bridge");
+  EXPECT_EQ(dds::StateFromString("Ready"), std::nullopt);
+  EXPECT_EQ(dds::StateFromString(""), std::nullopt);
+  EXPECT_EQ(dds::RoleFromString("world-bridge"), std::nullopt);
+  EXPECT_EQ(dds::ToString(static_cast<dds::State>(42)), "unknown");
+  EXPECT_EQ(dds::ToString(static_cast<dds::Role>(-1)), "unknown");
+
+  iac_msgs_ServiceStatus m{};
+  const std::string name = "sel-1", run = "r", empty;
+  m.service = dds::Str(name);
+  m.role = dds::ToWire(dds::Role::kSelector);
+  m.run_id = dds::Str(run);
+  m.state = dds::ToWire(dds::State::kDone);
+  m.message = dds::Str(empty);
+  m.step = 17;
+  const nlohmann::json j = dds::ToJson(m);
+  EXPECT_EQ(j.at("role"), "selector");
+  EXPECT_EQ(j.at("state"), "done");
+  EXPECT_EQ(j.at("step"), 17);
+}
+
+// A ServiceStatus sample; the strings must outlive it.
+iac_msgs_ServiceStatus StatusSample(const std::string& service, dds::Role role,
+                                    const std::string& run, dds::State state, std::uint64_t step,
+                                    std::uint64_t heartbeat, const std::string& message) {
+  iac_msgs_ServiceStatus m{};
+  m.service = dds::Str(service);
+  m.role = dds::ToWire(role);
+  m.run_id = dds::Str(run);
+  m.state = dds::ToWire(state);
+  m.step = step;
+  m.heartbeat = heartbeat;
+  m.pid = 100;
+  m.message = dds::Str(message);
+  return m;
+}
+
+TEST(StatusBoardTest, KeepsTheLatestStatusOfEachServiceOfItsRun) {
+  // Tests the board behind iac-tool status on hand-made samples: the run
+  // filter, the latest sample winning (a restarted service's heartbeat
+  // starts again at 1), Heard, Missing, AllIn, and the text and JSON forms.
+  using dds::Role;
+  using dds::State;
+  const std::string wb = "world_bridge", sel = "selector", rec = "recorder", r = "r", o = "o", none,
+                    why = "refused x";
+  tools::StatusBoard board(r);
+  EXPECT_FALSE(board.Heard({}));
+  EXPECT_FALSE(board.AllIn({}, {State::kReady}));
+  board.Add(StatusSample(wb, Role::kWorldBridge, r, State::kReady, 0, 5, none));
+  board.Add(StatusSample(sel, Role::kSelector, r, State::kStarting, 0, 9, none));
+  board.Add(StatusSample(rec, Role::kRecorder, o, State::kRunning, 3, 1, none));  // another run
+  EXPECT_EQ(board.rows().size(), 2u);
+  EXPECT_TRUE(board.Heard({}));
+  EXPECT_TRUE(board.Heard({wb, sel}));
+  EXPECT_FALSE(board.Heard({wb, rec}));
+  EXPECT_EQ(board.Missing({rec, wb, "x"}), (std::vector<std::string>{rec, "x"}));
+  const std::vector<State> up = {State::kReady, State::kRunning, State::kDone};
+  EXPECT_TRUE(board.AllIn({wb}, up));
+  EXPECT_FALSE(board.AllIn({wb, sel}, up));
+  EXPECT_FALSE(board.AllIn({}, up));
+  EXPECT_FALSE(board.AllIn({wb, rec}, up));  // rec not heard (of another run)
+  board.Add(StatusSample(sel, Role::kSelector, r, State::kRunning, 12, 1, why));  // restarted
+  EXPECT_TRUE(board.AllIn({wb, sel}, up));
+  EXPECT_TRUE(board.AllIn({}, up));
+  EXPECT_FALSE(board.AllIn({}, {State::kRunning}));
+  EXPECT_EQ(board.rows().at(sel).step, 12u);
+  EXPECT_EQ(board.rows().at(sel).heartbeat, 1u);
+
+  EXPECT_EQ(board.Text(),
+            "SERVICE          ROLE          STATE           STEP      PID MESSAGE\n"
+            "selector         selector      running           12      100 refused x\n"
+            "world_bridge     world_bridge  ready              0      100 -\n");
+  const nlohmann::json j = board.Json();
+  ASSERT_EQ(j.at("services").size(), 2u);
+  EXPECT_EQ(j["services"][0].at("service"), "selector");
+  EXPECT_EQ(j["services"][0].at("state"), "running");
+  EXPECT_EQ(j["services"][0].at("message"), "refused x");
+  EXPECT_EQ(j["services"][1].at("role"), "world_bridge");
+  EXPECT_EQ(j["services"][1].at("run_id"), "r");
+
+  tools::StatusBoard all("");
+  all.Add(StatusSample(rec, Role::kRecorder, o, State::kRunning, 3, 1, none));
+  EXPECT_EQ(all.rows().size(), 1u);
+  std::string bad;
+  EXPECT_EQ(tools::ParseStates({"ready", "done"}, &bad),
+            (std::vector<State>{State::kReady, State::kDone}));
+  EXPECT_EQ(tools::ParseStates({"ready", "up"}, &bad), std::nullopt);
+  EXPECT_EQ(bad, "up");
+}
+
+// The JSON object iac-tool status printed (its first line starting with '{').
+nlohmann::json StatusJson(const std::filesystem::path& log) {
+  std::ifstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line[0] == '{') return nlohmann::json::parse(line);
+  }
+  return nullptr;
+}
+
+TEST_F(DdsLoopbackTest, StatusToolReadsTheServicesStatesAndWaitsForOne) {
+  // Tests iac-tool status against heartbeats written here every 100 ms (a
+  // world bridge running at step 42, a selector ready, and a service of
+  // another run): the JSON lists this run's two, the domain defaults to
+  // IAC_DOMAIN, --wait-for returns 0 once the world bridge reports done and
+  // 1 at its timeout, a service never heard from exits 1, a bad state 2.
+  dds::Participant p(domain_);
+  auto topic = dds::MakeTopic<iac_msgs_ServiceStatus>(p);
+  auto writer = dds::MakeWriter(p, topic);
+  std::atomic<bool> quit{false}, done{false};
+  std::thread beat([&] {
+    const std::string wb = "world_bridge", sel = "selector", other = "predictor", run = "t",
+                      foreign = "u", none;
+    for (std::uint64_t hb = 1; !quit.load(); ++hb) {
+      const dds::State s = done.load() ? dds::State::kDone : dds::State::kRunning;
+      writer.Write(StatusSample(wb, dds::Role::kWorldBridge, run, s, 42, hb, none));
+      writer.Write(StatusSample(sel, dds::Role::kSelector, run, dds::State::kReady, 0, hb, none));
+      writer.Write(
+          StatusSample(other, dds::Role::kPredictor, foreign, dds::State::kReady, 0, hb, none));
+      std::this_thread::sleep_for(100ms);
+    }
+  });
+  const auto dir = TestDir();
+  const std::string d = std::to_string(domain_);
+  auto run = [&](const std::string& name, const std::vector<std::string>& args) {
+    auto c = std::make_unique<ChildProcess>(IAC_TOOL_EXE, args, dir / name);
+    EXPECT_TRUE(c->Wait(20s)) << name;
+    return c;
+  };
+  {
+    setenv("IAC_DOMAIN", d.c_str(), 1);
+    auto c = run("json", {"status", "--run-id", "t", "--service", "world_bridge,selector", "--json",
+                          "--dds-config", LoopbackXml()});
+    unsetenv("IAC_DOMAIN");
+    EXPECT_EQ(c->exit_code(), 0) << ReadFile(c->log());
+    const nlohmann::json j = StatusJson(c->log());
+    ASSERT_TRUE(j.is_object()) << ReadFile(c->log());
+    ASSERT_EQ(j.at("services").size(), 2u) << j.dump();
+    EXPECT_EQ(j["services"][0].at("service"), "selector");
+    EXPECT_EQ(j["services"][0].at("state"), "ready");
+    EXPECT_EQ(j["services"][1].at("role"), "world_bridge");
+    EXPECT_EQ(j["services"][1].at("state"), "running");
+    EXPECT_EQ(j["services"][1].at("step"), 42);
+  }
+  {
+    auto c = run("timeout", {"status", "--domain", d, "--run-id", "t", "--service", "world_bridge",
+                             "--wait-for", "done", "--timeout", "1"});
+    EXPECT_EQ(c->exit_code(), 1) << ReadFile(c->log());
+    EXPECT_NE(ReadFile(c->log()).find("world_bridge (running)"), std::string::npos);
+  }
+  {
+    std::thread later([&] {
+      std::this_thread::sleep_for(1s);
+      done.store(true);
+    });
+    auto c = run("wait", {"status", "--domain", d, "--run-id", "t", "--service", "world_bridge",
+                          "--wait-for", "done,failed", "--timeout", "15"});
+    later.join();
+    EXPECT_EQ(c->exit_code(), 0) << ReadFile(c->log());
+    EXPECT_NE(ReadFile(c->log()).find("world_bridge     world_bridge  done"), std::string::npos)
+        << ReadFile(c->log());
+  }
+  {
+    auto c = run("missing", {"status", "--domain", d, "--run-id", "t", "--service",
+                             "selector,assessor", "--listen", "1"});
+    EXPECT_EQ(c->exit_code(), 1);
+    EXPECT_NE(ReadFile(c->log()).find("not heard from: assessor"), std::string::npos);
+  }
+  EXPECT_EQ(run("bad", {"status", "--domain", d, "--wait-for", "up"})->exit_code(), 2);
+  EXPECT_EQ(run("help", {"status", "--help"})->exit_code(), 0);
+  quit.store(true);
+  beat.join();
   if (!HasFailure()) std::filesystem::remove_all(dir);
 }
 
