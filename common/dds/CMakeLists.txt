@@ -12,7 +12,7 @@ target_link_libraries(iac_service PUBLIC iac_dds iac_config CLI11::CLI11 Threads
 target_compile_definitions(iac_service PRIVATE
   IAC_DEFAULT_DDS_CONFIG="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 
-# Serialized samples (issue 4): raw CDR readers/writers and decoding, with
+# Serialized samples: raw CDR readers/writers and decoding, with
 # idl/iac.idl compiled in as the recordings' omgidl schema.
 file(READ ${PROJECT_SOURCE_DIR}/idl/iac.idl IAC_STACK_IDL_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/iac.idl)

@@ -1,8 +1,7 @@
-// The one C++ layer over the Cyclone DDS C API (DESIGN §4, STYLE "Errors and
-// ownership"): RAII entities that dds_delete themselves, typed writers and
-// readers over the idlc topic descriptors, waitsets and guard conditions, and
-// return codes turned into exceptions that name the call. Nothing above this
-// file calls the C API's entity functions directly.
+// The one C++ layer over the Cyclone DDS C API (docs/topics.md): RAII entities that dds_delete
+// themselves, typed writers and readers over the idlc topic descriptors, waitsets and guard
+// conditions, and return codes turned into exceptions that name the call. Nothing above this file
+// calls the C API's entity functions directly.
 #pragma once
 
 #include <dds/dds.h>
@@ -83,8 +82,8 @@ class Qos {
   Qos& KeepAll();
   Qos& KeepLast(std::int32_t depth);
   Qos& Volatile();
-  // TRANSIENT_LOCAL with the history a late joiner gets (DESIGN §6: it is the
-  // durability-service history that counts, not the writer's). depth <= 0
+  // TRANSIENT_LOCAL with the history a late joiner gets (docs/topics.md: it
+  // is the durability-service history that counts, not the writer's). depth <= 0
   // means KEEP_ALL.
   Qos& TransientLocal(std::int32_t late_joiner_depth);
   // Opaque bytes readers and writers carry in discovery (we put the role).

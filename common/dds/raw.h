@@ -1,4 +1,4 @@
-// Serialized samples (issue 4): readers that take each sample's bytes as DDS
+// Serialized samples: readers that take each sample's bytes as DDS
 // carries them (dds_takecdr: the 4-byte encapsulation header and the CDR
 // stream), untyped topics and writers over a topic descriptor, and the
 // decoding of such bytes back into the idlc-generated C type with Cyclone's
