@@ -1,6 +1,6 @@
 # The one C++ layer over the Cyclone DDS C API (entities, QoS profiles,
 # topics, conversions to the core's types, JSON of samples) ...
-add_library(iac_dds dds.cc topics.cc convert.cc json.cc)
+add_library(iac_dds dds.cc topics.cc status.cc convert.cc json.cc)
 target_link_libraries(iac_dds PUBLIC iac_msgs iac_core spdlog::spdlog nlohmann_json::nlohmann_json
                       PRIVATE iac_warnings)
 
@@ -12,7 +12,7 @@ target_link_libraries(iac_service PUBLIC iac_dds iac_config CLI11::CLI11 Threads
 target_compile_definitions(iac_service PRIVATE
   IAC_DEFAULT_DDS_CONFIG="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
 
-# Serialized samples (issue 4): raw CDR readers/writers and decoding, with
+# Serialized samples: raw CDR readers/writers and decoding, with
 # idl/iac.idl compiled in as the recordings' omgidl schema.
 file(READ ${PROJECT_SOURCE_DIR}/idl/iac.idl IAC_STACK_IDL_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/iac.idl)

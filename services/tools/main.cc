@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/cli/cli.h"
+#include "services/tools/status.h"
 #include "services/tools/tools.h"
 
 namespace {
@@ -163,11 +164,16 @@ int Run(const std::vector<Command>& commands) {
 
 }  // namespace
 
+Command AddStatus(CLI::App& app) {
+  auto s = std::make_shared<StatusCommand>(app);
+  return {s->app(), [s] { return s->Run(std::cout); }};
+}
+
 int main(int argc, char** argv) {
   CLI::App app{"iac-tool: look into MCAP recordings and the running stack (docs/tools.md)"};
   app.require_subcommand(1);
-  const std::vector<Command> commands = {AddInfo(app), AddCat(app),    AddEcho(app),
-                                         AddTop(app),  AddReplay(app), AddExport(app)};
+  const std::vector<Command> commands = {AddInfo(app),   AddCat(app),    AddEcho(app),  AddTop(app),
+                                         AddReplay(app), AddExport(app), AddStatus(app)};
   if (const auto code = iac::cli::Parse(app, argc, argv)) return *code;
   return Run(commands);
 }

@@ -96,8 +96,8 @@ struct View {
   // A heartbeat seen at `t`.
   void OnStatus(const iac_msgs_ServiceStatus& m, Clock::time_point t) {
     auto& s = services[std::string(dds::View(m.service))];
-    s.role = dds::View(m.role);
-    s.state = dds::View(m.state);
+    s.role = dds::ToString(dds::RoleOf(m));
+    s.state = dds::ToString(dds::StateOf(m));
     s.message = dds::View(m.message);
     s.step = m.step;
     s.received = m.received;
