@@ -1,6 +1,6 @@
 add_subdirectory(runner)
 add_subdirectory(experiments)
-# The DDS services (DESIGN §4): one library per service, that tests can
+# The DDS services (docs/architecture.md): one library per service, that tests can
 # drive, and a thin main.cc around it.
 foreach(svc world_bridge predictor assessor selector recorder)
   string(REPLACE "_" "-" exe "iac-${svc}")
@@ -10,6 +10,7 @@ foreach(svc world_bridge predictor assessor selector recorder)
   target_link_libraries(${exe} PRIVATE iac_svc_${svc} iac_warnings)
 endforeach()
 target_link_libraries(iac_svc_world_bridge PUBLIC iac_worlds)
+target_sources(iac_svc_selector PRIVATE selector/resume.cc)
 
 # The recorder writes MCAP from serialized samples; it also knows ddsperf's
 # data type (services/recorder/ddsperf.idl) for deploy/bench-recorder.

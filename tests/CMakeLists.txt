@@ -39,6 +39,7 @@ set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1
 
 # The experiments' measures and the study's selection rules (issue 5).
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
+iac_test(step_protocol_test SOURCES unit/step_protocol_test.cc LIBS iac_core iac_config iac_worlds)
 iac_test(analysis_test SOURCES experiments/analysis_test.cc LIBS iac_analysis iac_runner)
 add_test(NAME experiment_smoke
          COMMAND ${PROJECT_SOURCE_DIR}/tests/experiments/experiment_smoke.sh

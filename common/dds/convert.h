@@ -37,6 +37,21 @@ inline dds_sequence_float FloatSeq(std::span<const float> v) {
   return s;
 }
 
+// A view of `v` as a generated uint64 sequence (never freed by Cyclone).
+inline dds_sequence_uint64 U64Seq(std::span<const std::uint64_t> v) {
+  dds_sequence_uint64 s{};
+  s._maximum = static_cast<std::uint32_t>(v.size());
+  s._length = static_cast<std::uint32_t>(v.size());
+  s._buffer = const_cast<std::uint64_t*>(v.data());
+  s._release = false;
+  return s;
+}
+
+// The values of a received uint64 sequence.
+inline std::span<const std::uint64_t> Values(const dds_sequence_uint64& s) {
+  return {s._buffer, s._buffer ? s._length : 0u};
+}
+
 // A view of `s` as a generated string field.
 inline char* Str(const std::string& s) { return const_cast<char*>(s.c_str()); }
 

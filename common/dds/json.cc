@@ -5,6 +5,11 @@
 namespace iac::dds {
 namespace {
 
+nlohmann::json U64s(const dds_sequence_uint64& s) {
+  const auto v = Values(s);
+  return nlohmann::json(std::vector<std::uint64_t>(v.begin(), v.end()));
+}
+
 // A float array; each float widens exactly to a double, which nlohmann
 // prints in its shortest round-trip form, so the float reads back unchanged.
 nlohmann::json Floats(const dds_sequence_float& s) {
@@ -47,7 +52,8 @@ nlohmann::json ToJson(const iac_msgs_SensorState& m) {
   return {{"run_id", View(m.run_id)},
           {"step", m.step},
           {"values", Floats(m.values)},
-          {"policy_draws", m.policy_draws}};
+          {"policy_draws", m.policy_draws},
+          {"policy_visits", U64s(m.policy_visits)}};
 }
 
 nlohmann::json ToJson(const iac_msgs_MotorCommand& m) {
@@ -58,7 +64,8 @@ nlohmann::json ToJson(const iac_msgs_MotorCommand& m) {
           {"region", m.region},
           {"expected_reward", m.expected_reward},
           {"progress_age", m.progress_age},
-          {"policy_draws", m.policy_draws}};
+          {"policy_draws", m.policy_draws},
+          {"policy_visits", U64s(m.policy_visits)}};
 }
 
 nlohmann::json ToJson(const iac_msgs_Transition& m) {

@@ -4,6 +4,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/iac/step.h"
+
 namespace iac {
 
 Learner::Learner(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
@@ -27,7 +29,7 @@ Learner::Learner(const WorldSpec& spec, const ExpertParams& expert, const Region
     global_->expert = experts_.Make();
   }
   prediction_.resize(spec_.sensor_dim());
-  RefreshValue(0);
+  RefreshOutcome(0);
 }
 
 Learner::~Learner() = default;
@@ -79,11 +81,24 @@ LearnResult Learner::Learn(std::span<const float> sm, std::span<const float> s_n
     e += d * d;
   }
   result.error = e;
-  const ErrorWindow& list = assessor_.Record(result.region, e);
-  result.progress = list.progress();
-  result.mean_error = list.mean_error();
-
+  Insert(result.region, sm, s_next);
   Region& r = regions_[result.region];
+  if (r.block.size() > region_params_.split_threshold && r.block.size() >= r.retry_at) {
+    result.split = MaybeSplit(result.region, step);
+  }
+  // The step's learning progress: the error in the region's list, then the
+  // split (RecordProgress is the assessor service's code too).
+  for (const ProgressUpdate& u : RecordProgress(assessor_, result.region, e, result.split)) {
+    SetProgress(table_.Mutable(u.region), u);
+  }
+  const RegionValue& v = table_.at(result.region);
+  result.progress = v.progress;
+  result.mean_error = v.mean_error;
+  return result;
+}
+
+void Learner::Insert(RegionId id, std::span<const float> sm, std::span<const float> s_next) {
+  Region& r = regions_[id];
   r.block.Append(sm, s_next);
   for (std::size_t k = 0; k < s_next.size(); ++k) r.outcome_sum[k] += s_next[k];
   r.expert->Learn(r.block);
@@ -92,11 +107,7 @@ LearnResult Learner::Learn(std::span<const float> sm, std::span<const float> s_n
     global_->expert->Learn(global_->block);
   }
   ++exemplar_count_;
-  RefreshValue(result.region);
-  if (r.block.size() > region_params_.split_threshold && r.block.size() >= r.retry_at) {
-    result.split = MaybeSplit(result.region, step);
-  }
-  return result;
+  RefreshOutcome(id);
 }
 
 std::optional<SplitEvent> Learner::MaybeSplit(RegionId id, std::uint64_t step) {
@@ -144,18 +155,13 @@ std::optional<SplitEvent> Learner::MaybeSplit(RegionId id, std::uint64_t step) {
   std::vector<double>().swap(parent.outcome_sum);
 
   partition_.Apply(ev);
-  assessor_.Split(ev);
-  RefreshValue(ev.left);
-  RefreshValue(ev.right);
+  RefreshOutcome(ev.left);
+  RefreshOutcome(ev.right);
   return ev;
 }
 
-void Learner::RefreshValue(RegionId id) {
+void Learner::RefreshOutcome(RegionId id) {
   RegionValue& v = table_.Mutable(id);
-  const ErrorWindow& list = assessor_.at(id);
-  v.progress = list.progress();
-  v.mean_error = list.mean_error();
-  v.errors = list.count();
   const Region& r = regions_[id];
   v.mean_outcome.assign(spec_.sensor_dim(), 0.0f);
   const std::size_t n = r.block.size();
@@ -177,6 +183,26 @@ std::size_t Learner::MemoryBytes() const {
   bytes += partition_.leaf_count() * list_bytes;
   bytes += table_.size() * (sizeof(RegionValue) + spec_.sensor_dim() * sizeof(float));
   return bytes;
+}
+
+}  // namespace iac
+
+namespace iac {
+
+StepOutcome MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step) {
+  StepOutcome o{
+      .step = step, .region = r.region, .error = r.error, .split = r.split, .updates = {}};
+  auto add = [&](RegionId id) {
+    const RegionValue& v = learner.table().at(id);
+    o.updates.push_back(
+        RegionUpdate{ProgressUpdate{id, v.progress, v.mean_error, v.errors}, v.mean_outcome});
+  };
+  add(r.region);
+  if (r.split) {
+    add(r.split->left);
+    add(r.split->right);
+  }
+  return o;
 }
 
 }  // namespace iac

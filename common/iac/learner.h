@@ -14,6 +14,7 @@
 #include "common/iac/partition.h"
 #include "common/iac/progress.h"
 #include "common/iac/split.h"
+#include "common/iac/step.h"
 
 namespace iac {
 
@@ -70,7 +71,11 @@ class Learner {
   };
   void PredictUnchecked(RegionId id, std::span<const float> sm, std::span<float> out) const;
   std::optional<SplitEvent> MaybeSplit(RegionId id, std::uint64_t step);
-  void RefreshValue(RegionId id);
+  // Appends the exemplar to region `id`, teaches its expert (and the
+  // monolithic one) and refreshes the region's mean outcome.
+  void Insert(RegionId id, std::span<const float> sm, std::span<const float> s_next);
+  // Sets the table's mean outcome of region `id` from its exemplars.
+  void RefreshOutcome(RegionId id);
 
   WorldSpec spec_;
   RegionParams region_params_;
@@ -85,5 +90,9 @@ class Learner {
   std::vector<float> prediction_;
   std::uint64_t exemplar_count_ = 0;
 };
+
+// The StepOutcome of `r`, the result of learner.Learn at `step`: the values
+// of the touched regions as the learner's table now holds them.
+StepOutcome MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step);
 
 }  // namespace iac

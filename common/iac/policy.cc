@@ -190,4 +190,18 @@ void Policy::Observe(std::span<const float> sm, double error) {
   memory_next_ = (memory_next_ + 1) % params_.global_memory;
 }
 
+std::vector<std::uint64_t> Policy::Visits() const {
+  std::vector<std::uint64_t> out;
+  if (params_.stale_halflife == 0) return out;
+  out.reserve(last_visit_.size());
+  for (std::uint64_t v : last_visit_) out.push_back(v == UINT64_MAX ? 0 : v + 1);
+  return out;
+}
+
+void Policy::RestoreVisits(std::uint64_t decisions, std::span<const std::uint64_t> visits) {
+  clock_ = decisions;
+  last_visit_.clear();
+  for (std::uint64_t v : visits) last_visit_.push_back(v == 0 ? UINT64_MAX : v - 1);
+}
+
 }  // namespace iac

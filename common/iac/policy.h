@@ -44,6 +44,15 @@ class Policy {
   const PolicyParams& params() const { return params_; }
   Rng& rng() { return rng_; }
 
+  // Stale progress (params().stale_halflife > 0): for each region id, 1 + the
+  // number of decisions made when the policy last chose in it or first saw
+  // it, 0 for a region not yet seen. Empty when staleness is off. What a
+  // resumed policy needs, with the generator's draws, to continue a run.
+  std::vector<std::uint64_t> Visits() const;
+  // Continues after `decisions` decisions with the visits `visits` (as
+  // Visits() returned them then).
+  void RestoreVisits(std::uint64_t decisions, std::span<const std::uint64_t> visits);
+
   // The index a non-argmax rule draws from candidate values `values` (not
   // empty): kProportional with probability max(v, 0) / Σ max(v, 0) (uniform
   // when every value is ≤ 0), kSoftmax with probability ∝ exp(v / temperature).

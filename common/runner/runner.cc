@@ -19,7 +19,8 @@ Runner::Runner(const Experiment& config, std::uint64_t seed) : config_(config), 
   world_->Reset(seed_);
   learner_ =
       std::make_unique<Learner>(world_->spec(), config_.expert, config_.regions, config_.progress);
-  policy_ = std::make_unique<Policy>(config_.policy, config_.progress, world_->spec(), seed_);
+  decider_ =
+      std::make_unique<Decider>(config_.policy, config_.progress, world_->spec(), seed_);
 }
 
 Runner::~Runner() = default;
@@ -34,7 +35,6 @@ RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
 
   std::vector<float> s(spec.sensor_dim()), s_next(spec.sensor_dim()), sm(spec.sm_dim());
   std::vector<int> labels(stats.label_names.size());
-  Decision d;
   const std::uint64_t steps = config_.steps;
   const std::size_t window = stats.window;
   double error_sum = 0.0;
@@ -45,14 +45,15 @@ RunStats Runner::Run(TraceSink* sink, std::atomic<std::uint64_t>* progress) {
   for (std::uint64_t t = 0; t < steps; ++t) {
     const auto now = world_->sensors();
     std::copy(now.begin(), now.end(), s.begin());
-    policy_->Choose(learner_->partition(), learner_->table(), s, d);
+    // The step protocol (common/iac/decider.h), as the selector drives it.
+    const Decision& d = decider_->Decide(t, s);
     std::copy(d.action.begin(), d.action.end(), sm.begin());
     std::copy(s.begin(), s.end(), sm.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
     world_->Act(d.action);
     const auto next = world_->sensors();
     std::copy(next.begin(), next.end(), s_next.begin());
     const LearnResult r = learner_->Learn(sm, s_next, t);
-    policy_->Observe(sm, r.error);
+    decider_->Apply(MakeOutcome(*learner_, r, t));
 
     world_->Label(d.action, s_next, labels);
     const std::size_t w = static_cast<std::size_t>(t / window);

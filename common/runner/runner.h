@@ -13,8 +13,8 @@
 #include <vector>
 
 #include "common/config/config.h"
+#include "common/iac/decider.h"
 #include "common/iac/learner.h"
-#include "common/iac/policy.h"
 #include "common/worlds/world.h"
 
 namespace iac {
@@ -82,7 +82,7 @@ class Runner {
   std::uint64_t seed_;
   std::unique_ptr<World> world_;
   std::unique_ptr<Learner> learner_;
-  std::unique_ptr<Policy> policy_;
+  std::unique_ptr<Decider> decider_;
   std::uint64_t eval_period_ = 0;
   Evaluator evaluator_;
 };

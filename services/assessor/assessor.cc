@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "common/dds/convert.h"
+#include "common/iac/step.h"
 
 namespace iac::svc {
 
@@ -91,88 +92,93 @@ bool Assessor::Usable(std::uint64_t step, const Pending& p, const SplitEvent** s
   return false;  // the split is on its way
 }
 
+std::size_t Assessor::Choose(std::vector<Pending>& candidates, const SplitEvent** split) {
+  for (std::size_t i = 0; i < candidates.size();) {
+    if (Usable(next_step_, candidates[i], split)) return i;
+    if (split_regions_.count(candidates[i].region)) {
+      candidates.erase(candidates.begin() + static_cast<std::ptrdiff_t>(i));
+      continue;
+    }
+    ++i;
+  }
+  return candidates.size();
+}
+
+void Assessor::Expire(std::vector<Pending>& candidates) {
+  const auto now = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < candidates.size();) {
+    if (now - candidates[i].since > kPatience) {
+      Refuse(TopicId::kPredictionError, next_step_,
+             "region " + std::to_string(candidates[i].region) +
+                 (candidates[i].caused_split ? " or its split" : "") + " never arrived");
+      candidates.erase(candidates.begin() + static_cast<std::ptrdiff_t>(i));
+    } else {
+      ++i;
+    }
+  }
+}
+
 void Assessor::Process() {
   for (;;) {
     auto head = errors_.find(next_step_);
     if (head == errors_.end()) return;
     std::vector<Pending>& candidates = head->second;
     const SplitEvent* split = nullptr;
-    std::size_t chosen = candidates.size();
-    for (std::size_t i = 0; i < candidates.size();) {
-      const SplitEvent* s = nullptr;
-      if (Usable(next_step_, candidates[i], &s)) {
-        chosen = i;
-        split = s;
-        break;
-      }
-      if (split_regions_.count(candidates[i].region)) {
-        candidates.erase(candidates.begin() + static_cast<std::ptrdiff_t>(i));
-        continue;
-      }
-      ++i;
-    }
+    const std::size_t chosen = Choose(candidates, &split);
     if (chosen == candidates.size()) {
-      // Nothing usable yet: give up on candidates that waited too long.
-      const auto now = std::chrono::steady_clock::now();
-      for (std::size_t i = 0; i < candidates.size();) {
-        if (now - candidates[i].since > kPatience) {
-          Refuse(TopicId::kPredictionError, next_step_,
-                 "region " + std::to_string(candidates[i].region) +
-                     (candidates[i].caused_split ? " or its split" : "") + " never arrived");
-          candidates.erase(candidates.begin() + static_cast<std::ptrdiff_t>(i));
-        } else {
-          ++i;
-        }
-      }
+      Expire(candidates);  // nothing usable yet
       if (candidates.empty()) errors_.erase(head);
       return;
     }
-    const Pending p = candidates[chosen];
     for (std::size_t i = 0; i < candidates.size(); ++i) {
       if (i != chosen) Refuse(TopicId::kPredictionError, next_step_, "a second error for the step");
     }
-    assessor_.Record(p.region, p.error);
-    Publish(p.region, next_step_, p.error, p.region, split != nullptr);
-    if (split) {
-      const SplitEvent s = *split;
-      assessor_.Split(s);
-      split_regions_.insert(s.parent);
-      Publish(s.left, next_step_, p.error, p.region, true);
-      Publish(s.right, next_step_, p.error, p.region, true);
-      for (auto [it, end] = splits_.equal_range(s.parent); it != end;) {
-        if (it->second.step != s.step) {
-          Refuse(TopicId::kRegionSplit, it->second.step, "a second split of the region");
-        }
-        it = splits_.erase(it);
-      }
-    }
+    const Pending p = candidates[chosen];
+    const std::optional<SplitEvent> step_split =
+        split ? std::optional<SplitEvent>(*split) : std::nullopt;
     errors_.erase(head);
-    if (state() == "ready") SetState("running");
-    ++next_step_;
-    set_step(next_step_);
-    // Splits whose step is over were never claimed by an error.
-    for (auto it = splits_.begin(); it != splits_.end();) {
-      if (it->second.step < next_step_) {
-        Refuse(TopicId::kRegionSplit, it->second.step, "no error of its step caused it");
-        it = splits_.erase(it);
-      } else {
-        ++it;
-      }
-    }
-    if (config_.steps != 0 && next_step_ == config_.steps) SetState("done");
+    ApplyStep(p, step_split);
   }
 }
 
-void Assessor::Publish(RegionId region, std::uint64_t step, double error, RegionId step_region,
-                       bool split) {
-  const ErrorWindow& w = assessor_.at(region);
+void Assessor::ApplyStep(const Pending& p, const std::optional<SplitEvent>& split) {
+  // The step's progress, as the learner records it in one process.
+  for (const ProgressUpdate& u : RecordProgress(assessor_, p.region, p.error, split)) {
+    Publish(u, next_step_, p.error, p.region, split.has_value());
+  }
+  if (split) {
+    split_regions_.insert(split->parent);
+    for (auto [it, end] = splits_.equal_range(split->parent); it != end;) {
+      if (it->second.step != split->step) {
+        Refuse(TopicId::kRegionSplit, it->second.step, "a second split of the region");
+      }
+      it = splits_.erase(it);
+    }
+  }
+  if (state() == "ready") SetState("running");
+  ++next_step_;
+  set_step(next_step_);
+  // Splits whose step is over were never claimed by an error.
+  for (auto it = splits_.begin(); it != splits_.end();) {
+    if (it->second.step < next_step_) {
+      Refuse(TopicId::kRegionSplit, it->second.step, "no error of its step caused it");
+      it = splits_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (config_.steps != 0 && next_step_ == config_.steps) SetState("done");
+}
+
+void Assessor::Publish(const ProgressUpdate& u, std::uint64_t step, double error,
+                       RegionId step_region, bool split) {
   iac_msgs_LearningProgress m{};
-  m.region = region;
+  m.region = u.region;
   m.run_id = dds::Str(run_id_);
   m.step = step;
-  m.progress = w.progress();
-  m.mean_error = w.mean_error();
-  m.errors = w.count();
+  m.progress = u.progress;
+  m.mean_error = u.mean_error;
+  m.errors = u.errors;
   m.step_error = error;
   m.step_region = step_region;
   m.split = split;

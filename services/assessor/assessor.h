@@ -1,19 +1,22 @@
-// The learning-progress assessor (DESIGN §4, paper §4.5): wraps
-// iac::ProgressAssessor, one error list per leaf region. It records each
+// The learning-progress assessor (paper §4.5; docs/architecture.md): wraps
+// iac::ProgressAssessor, one error list per leaf region, and records each
+// step with iac::RecordProgress, the learner's own code. It records each
 // PredictionError in its region's list and publishes that region's
 // LearningProgress; when the error caused a split (caused_split), it waits
-// for the RegionSplit of that step, applies it after the error (the order
-// iac::Learner follows) and publishes the progress of both children.
+// for the RegionSplit of that step, applies it after the error and
+// publishes the progress of both children.
 #pragma once
 
 #include <chrono>
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <set>
 #include <vector>
 
 #include "common/dds/service.h"
 #include "common/iac/progress.h"
+#include "common/iac/step.h"
 
 namespace iac::svc {
 
@@ -38,10 +41,19 @@ class Assessor final : public dds::Service {
   void TakeErrors();
   // Applies the errors of consecutive steps while their inputs are in.
   void Process();
+  // The index of the first usable candidate error of the step (dropping
+  // those of regions no longer leaves), or candidates.size().
+  std::size_t Choose(std::vector<Pending>& candidates, const SplitEvent** split);
+  // Refuses the candidates that waited longer than the patience.
+  void Expire(std::vector<Pending>& candidates);
+  // Records the chosen error of the step (and its split), publishes the
+  // progress of the touched regions and moves to the next step.
+  void ApplyStep(const Pending& p, const std::optional<SplitEvent>& split);
   // Returns whether `p`, an error of `step`, could be applied now; refuses
   // it and returns false when it can never be.
   bool Usable(std::uint64_t step, const Pending& p, const SplitEvent** split);
-  void Publish(RegionId region, std::uint64_t step, double error, RegionId step_region, bool split);
+  void Publish(const ProgressUpdate& u, std::uint64_t step, double error, RegionId step_region,
+               bool split);
 
   dds::Topic<iac_msgs_PredictionError> error_topic_;
   dds::Reader<iac_msgs_PredictionError> error_reader_;

@@ -1,23 +1,21 @@
-// The action selector (DESIGN §4, paper §4.6): wraps iac::Policy, with a
-// replica of the region partition built from RegionSplit and a ProgressTable
-// built from LearningProgress and RegionStats. In lockstep it decides step
-// t+1 only once everything step t changed is in (the region's progress, its
-// split and both children's values if it split, the statistics) and S(t+1)
-// is known, and it calls Policy::Observe(SM(t), e) as iac::Runner does; so a
-// run over DDS makes the same decisions as the in-process run of the seed.
-// Free-running (for robots that move at their own pace) it decides each step
-// as soon as S(t) is in, on the latest progress it has, and reports how many
-// completed steps' progress that decision did not see (progress_age).
+// The action selector (paper §4.6; docs/architecture.md): a thin DDS adapter
+// over iac::Decider, the selector's side of the step protocol. It moves
+// samples in and out: SensorState and the step's results (RegionSplit,
+// LearningProgress, RegionStats) in, MotorCommand out. In lockstep a
+// StepAssembler collects step t's results and the Decider applies them before
+// M(t+1) is decided, so a run over DDS makes the decisions of the in-process
+// run of the seed. Free-running, iac::FreeRunning decides each step as soon
+// as S(t) is in, on the newest values it has.
 //
-// A selector that is killed and started again (same flags) resumes the run
-// (docs/architecture.md, "Resuming after the selector dies"): the world's
-// heartbeat says which command it waits for, k; SensorState(k), which the
-// world keeps for late joiners, says how far the policy's generator had
-// drawn; the partition comes back from the TRANSIENT_LOCAL splits, and the
-// table from the latest LearningProgress and RegionStats of each region. In
-// lockstep the resumed run equals the uninterrupted one (policies IAC, MAX
-// and RANDOM; GLOBAL_PROGRESS keeps a memory of recent errors that no topic
-// holds, and is refused).
+// A selector that is killed and started again (same flags) resumes the run:
+// the world's heartbeat says which command it waits for, k; SensorState(k),
+// which the world keeps for late joiners, says how far the policy's
+// generator had drawn and its stale-progress visits; the partition and the
+// table come from the TRANSIENT_LOCAL splits, progress and statistics
+// (iac::BuildResumePoint). In lockstep the resumed run equals the
+// uninterrupted one (policies IAC, MAX and RANDOM, every option;
+// GLOBAL_PROGRESS keeps a memory of recent errors that no topic holds, and
+// is refused).
 #pragma once
 
 #include <chrono>
@@ -29,9 +27,10 @@
 #include <vector>
 
 #include "common/dds/service.h"
-#include "common/iac/partition.h"
-#include "common/iac/policy.h"
-#include "common/iac/progress.h"
+#include "common/iac/decider.h"
+#include "common/iac/free_running.h"
+#include "common/iac/resume.h"
+#include "common/iac/step_assembler.h"
 
 namespace iac::svc {
 
@@ -40,44 +39,24 @@ class Selector final : public dds::Service {
   enum class Mode { kLockstep, kFree };
   Selector(const dds::ServiceOptions& opts, const Experiment& config, Mode mode = Mode::kLockstep);
 
-  const Partition& partition() const { return partition_; }
-  const ProgressTable& table() const { return table_; }
+  // The replica (null before the world spec is in).
+  const Partition& partition() const { return decider_->partition(); }
+  const ProgressTable& table() const { return decider_->table(); }
   // The step whose command is next to send, or in flight.
-  std::uint64_t step() const { return t_; }
+  std::uint64_t step() const { return decider_ ? decider_->next_step() : 0; }
   // The step this selector resumed the run at (0: it started the run).
   std::uint64_t resumed_at() const { return resumed_at_; }
 
  protected:
   void Poll() override;
-  bool Prepared() const override { return policy_ != nullptr; }
+  bool Prepared() const override { return decider_ != nullptr; }
 
  private:
-  struct Progress {
-    double progress, mean_error, step_error;
-    std::uint64_t errors;
-    RegionId step_region;
-    bool split;
-    std::uint32_t step_samples;
-  };
-  struct Stats {
-    std::vector<float> mean_outcome;
-    std::uint32_t step_samples;
-  };
-  // Received samples, copied out of the loans and checked as far as they can
-  // be without the world spec.
+  // A SensorState, copied out of its loan.
   struct SensorIn {
     std::uint64_t step, policy_draws;
     std::vector<float> values;
-  };
-  struct ProgressIn {
-    RegionId region;
-    std::uint64_t step;
-    Progress p;
-  };
-  struct StatsIn {
-    RegionId region;
-    std::uint64_t step;
-    Stats s;
+    std::vector<std::uint64_t> policy_visits;
   };
   void TakeSpec();
   void TakeStatus();
@@ -85,44 +64,38 @@ class Selector final : public dds::Service {
   void TakeSplits();
   void TakeProgress();
   void TakeStats();
-  // What each sample does once the run has started here; throw SampleError
-  // to refuse it.
+  // What each result does once the run has started here; throw
+  // std::invalid_argument to refuse it.
   void OnSensors(SensorIn in);
   void OnSplit(const SplitEvent& s);
-  void OnProgress(const ProgressIn& in);
-  void OnStats(StatsIn in);
-  // Throws SampleError unless the sample fits the world spec.
-  void CheckFits(const SensorIn& in) const;
-  void CheckFits(const StatsIn& in) const;
+  void OnProgress(RegionId region, const ProgressRecord& r);
+  void OnStats(RegionId region, StatsRecord r);
+  // Throws SampleError unless the statistics fit the world spec.
+  void CheckFits(const StatsRecord& r) const;
   // Before the run has started here: starts it at S(0), or resumes it at
   // S(k), k the step the world waits for, once what the resume needs is in.
   void TryStart();
-  // Lockstep resume at step k: rebuilds the partition and the table from the
-  // early samples if they hold everything up to step k-1 complete; returns
-  // whether it did (`missing` says what is not in yet).
-  bool RebuildFromHistory(std::uint64_t k, std::string& missing);
-  // Hands the early samples to the handlers above (free-running resume, or a
-  // fresh start where they are refused as not the step in flight).
+  // The newest early S(k) that fits the spec becomes start_.
+  void PickStart();
+  // Lockstep resume at step k: resumes the Decider if the early samples hold
+  // everything up to step k-1; returns whether it did.
+  bool ResumeLockstep(std::uint64_t k);
+  // Hands the early results to the handlers (free-running resume; or a fresh
+  // start, where they are refused as not the step in flight).
   void ReplayEarly();
-  // Lockstep: a result of a step before the one this selector resumed at,
-  // history that TRANSIENT_LOCAL delivered after the rebuild (the values of
-  // regions that are no longer leaves); ignored. (Free-running applies the
-  // results of steps already made as they come.)
+  // Lockstep: a result of a step before the one this selector resumed at
+  // (TRANSIENT_LOCAL history delivered after the resume); ignored.
   bool Historical(std::uint64_t step) const {
     return mode_ == Mode::kLockstep && resumed_at_ != 0 && step < resumed_at_;
   }
   // Decides and applies steps while their inputs are in.
   void Advance();
-  // Applies step t_'s results if they are all in; returns whether it did.
-  bool ApplyStep();
-  void Decide();
-  // Throws SampleError unless a per-region result of `step` for `region`
-  // could belong to the step in flight (lockstep) or to a step already
-  // decided (free-running).
-  void CheckInFlight(std::uint64_t step, RegionId region) const;
-  // Free-running: decides whenever S(t_) is in; applies results as they come.
   void AdvanceFree();
-  void ApplyFreeSplits();
+  void Decide();
+  void Publish(const Decision& d, std::uint64_t step, std::uint64_t age);
+  void RefuseAll(const std::vector<Refusal>& refused);
+  // Logs `what` at most every 2 s (a resume that waits).
+  void LogWaiting(const std::string& what);
 
   Mode mode_;
   dds::Topic<iac_msgs_WorldSpec> spec_topic_;
@@ -140,38 +113,22 @@ class Selector final : public dds::Service {
   dds::Reader<iac_msgs_ServiceStatus> status_reader_;
 
   std::optional<WorldSpec> spec_;
-  std::unique_ptr<Policy> policy_;
-  Partition partition_;
-  ProgressTable table_;
+  std::unique_ptr<Decider> decider_;
+  std::unique_ptr<FreeRunning> free_;
+  StepAssembler assembler_;
   std::uint64_t steps_ = 0;
-  std::uint64_t t_ = 0;     // the step to decide, or whose results are awaited
-  bool in_flight_ = false;  // the command of t_ is sent
-  Decision decision_;
-  std::vector<float> sm_;                                // SM(t_) of the command in flight
   std::map<std::uint64_t, std::vector<float>> sensors_;  // S(step)
-  std::map<RegionId, Progress> progress_;                // of step t_, by region
-  std::map<RegionId, Stats> stats_;                      // of step t_, by region
-  std::optional<SplitEvent> split_;                      // of step t_
-  // Free-running: results by step, applied as they come.
-  std::map<std::uint64_t, SplitEvent> free_splits_;          // by step, not yet applied
-  std::map<RegionId, std::uint64_t> value_step_;             // step of each region's value
-  std::map<std::uint64_t, std::vector<float>> free_sm_;      // SM of steps awaiting their error
-  std::optional<std::uint64_t> newest_progress_;             // newest step whose progress is in
-  std::uint64_t age_sum_ = 0, age_max_ = 0, decisions_ = 0;  // progress_age of the decisions
   // Before the run has started here (no S(t) accepted yet): what came in,
   // kept for a resume.
   bool started_ = false;
   std::uint64_t resumed_at_ = 0;
   std::vector<SensorIn> early_sensors_;
-  std::vector<SplitEvent> early_splits_;
-  std::map<RegionId, ProgressIn> early_progress_;  // the newest of each region
-  std::map<RegionId, StatsIn> early_stats_;        // the newest of each region
-  std::optional<SensorIn> start_;                  // the newest S(k) in
-  // The step the world waits for, from its latest heartbeat (state running
-  // or done) received here: the S(k) to start at is S(world_step_), not an
-  // older one that the writer resends along with it.
+  RunHistory early_;
+  std::optional<SensorIn> start_;  // the newest S(k) in
+  // The step the world waits for, from its latest heartbeat (running or
+  // done): the S(k) to start at is S(world_step_), not an older one.
   std::optional<std::uint64_t> world_step_;
-  std::chrono::steady_clock::time_point last_resume_log_{};
+  std::chrono::steady_clock::time_point last_wait_log_{};
 };
 
 }  // namespace iac::svc

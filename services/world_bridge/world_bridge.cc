@@ -100,6 +100,7 @@ void WorldBridge::PublishSensors() {
   m.step = t_;
   m.values = dds::FloatSeq(s_);
   m.policy_draws = policy_draws_;
+  m.policy_visits = dds::U64Seq(policy_visits_);
   sensor_writer_.Write(m);
   CountPublished();
 }
@@ -131,6 +132,8 @@ void WorldBridge::TakeCommands() {
       std::copy(s_.begin(), s_.end(), sm_.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
       world_->Act(action);
       policy_draws_ = m.policy_draws;
+      const auto visits = dds::Values(m.policy_visits);
+      policy_visits_.assign(visits.begin(), visits.end());
     } catch (const std::invalid_argument& e) {  // SampleError, or the world's own refusal
       Refuse(TopicId::kMotorCommand, m.step, e.what());
       return;

@@ -5,7 +5,8 @@
 // the run (publishes S(0)) only once every service of the stack reports ready.
 //
 // SensorState is TRANSIENT_LOCAL (the latest kept for late joiners) and
-// echoes the policy_draws of the command just executed: a selector that was
+// echoes the policy_draws and policy_visits of the command just executed: a
+// selector that was
 // killed and started again learns from it which command the world waits for
 // and where its generator was. The world simply keeps waiting meanwhile; a
 // command for a step already executed is refused and counted.
@@ -62,7 +63,8 @@ class WorldBridge final : public dds::Service {
   std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
   std::vector<float> s_, sm_, s_next_;
-  std::uint64_t policy_draws_ = 0;  // of the last command executed
+  std::uint64_t policy_draws_ = 0;            // of the last command executed
+  std::vector<std::uint64_t> policy_visits_;  // of the last command executed
 };
 
 }  // namespace iac::svc

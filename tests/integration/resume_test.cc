@@ -49,7 +49,12 @@ TEST(RngDrawsTest, DiscardOfTheDrawCountRestoresTheGenerator) {
 }
 
 // The stack fixture, under the name of this file's tests.
-class ResumeTest : public StackTest {};
+class ResumeTest : public StackTest {
+ protected:
+  // Kills the selector mid-run and starts it again; checks the run equals
+  // the in-process run of config_.
+  void KillSelectorAndResume();
+};
 
 // The lines of `log` that match `re`, with their first capture.
 std::vector<std::string> Grep(const std::filesystem::path& log, const std::regex& re) {
@@ -63,6 +68,17 @@ std::vector<std::string> Grep(const std::filesystem::path& log, const std::regex
 }
 
 TEST_F(ResumeTest, SelectorKilledWithSigkillAndStartedAgainResumesTheRun) {
+  KillSelectorAndResume();
+}
+
+TEST_F(ResumeTest, ResumesARunWithStaleProgress) {
+  // The policy's stale-progress visits travel with the command and the
+  // sensor state, as its generator's draws do.
+  config_.policy.stale_halflife = 150;
+  KillSelectorAndResume();
+}
+
+void ResumeTest::KillSelectorAndResume() {
   // Tests that a selector killed with SIGKILL in the middle of a lockstep
   // run, and started again with the same flags 0.3 s later, resumes the run
   // where the world waits, and that the whole run still equals the
