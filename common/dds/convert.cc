@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "common/iac/step.h"
+
 namespace iac::dds {
 namespace {
 
@@ -129,16 +131,50 @@ SplitEvent ToSplitEvent(const iac_msgs_RegionSplit& m) {
 }
 
 void CheckSplitFits(const SplitEvent& split, const WorldSpec& spec) {
-  if (split.dim >= spec.sm_dim()) {
-    throw SampleError("split of region " + std::to_string(split.parent) + " cuts dimension " +
-                      std::to_string(split.dim) + ", SM has " + std::to_string(spec.sm_dim()));
+  try {
+    iac::CheckSplitFits(split, spec);
+  } catch (const SampleError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw SampleError(e.what());
   }
-  const double lo = spec.sm_lo(split.dim), hi = spec.sm_hi(split.dim);
-  if (!(split.cut >= lo && split.cut <= hi)) {
-    throw SampleError("split of region " + std::to_string(split.parent) + " cuts dimension " +
-                      std::to_string(split.dim) + " at " + Fmt(split.cut) + ", outside [" +
-                      Fmt(lo) + ", " + Fmt(hi) + "]");
+}
+
+iac_msgs_MotorCommand ToCommand(const Decision& d, const std::string& run_id, std::uint64_t step,
+                                std::uint64_t age, std::uint64_t draws,
+                                std::span<const std::uint64_t> visits) {
+  iac_msgs_MotorCommand m{};
+  m.run_id = Str(run_id);
+  m.step = step;
+  m.values = FloatSeq(d.action);
+  m.greedy = d.greedy;
+  m.region = d.region;
+  m.expected_reward = d.expected_reward;
+  m.progress_age = age;
+  m.policy_draws = draws;
+  m.policy_visits = U64Seq(visits);
+  return m;
+}
+
+ProgressRecord ToProgressRecord(const iac_msgs_LearningProgress& m) {
+  CheckFinite(m.progress, "progress");
+  CheckFinite(m.mean_error, "mean_error");
+  CheckFinite(m.step_error, "step_error");
+  if (m.step_samples != (m.split ? 3u : 1u)) {
+    throw SampleError("step_samples " + std::to_string(m.step_samples) +
+                      " does not fit split=" + (m.split ? "true" : "false"));
   }
+  return ProgressRecord{m.step, ProgressUpdate{m.region, m.progress, m.mean_error, m.errors},
+                        m.step_error, m.step_region, m.split};
+}
+
+StatsRecord ToStatsRecord(const iac_msgs_RegionStats& m) {
+  const auto mean = Values(m.mean_outcome);
+  CheckFinite(mean, "mean_outcome");
+  if (m.step_samples != 1 && m.step_samples != 3) {
+    throw SampleError("step_samples must be 1 or 3");
+  }
+  return StatsRecord{m.step, std::vector<float>(mean.begin(), mean.end())};
 }
 
 iac_msgs_RegionSplit ToSample(const SplitEvent& s, const std::string& run_id) {

@@ -16,6 +16,8 @@
 #include <vector>
 
 #include "common/iac/partition.h"
+#include "common/iac/policy.h"
+#include "common/iac/resume.h"
 #include "common/iac/spec.h"
 #include "idl/iac.h"
 
@@ -95,6 +97,21 @@ SplitEvent ToSplitEvent(const iac_msgs_RegionSplit& m);
 // Throws SampleError unless the split's dimension and cut fit `spec`'s SM
 // space.
 void CheckSplitFits(const SplitEvent& split, const WorldSpec& spec);
+
+// M(step) as a MotorCommand sample; `age`: completed steps whose progress
+// the decision did not see; `draws` and `visits`: the policy's state once it
+// chose (views: they must outlive the write).
+iac_msgs_MotorCommand ToCommand(const Decision& d, const std::string& run_id, std::uint64_t step,
+                                std::uint64_t age, std::uint64_t draws,
+                                std::span<const std::uint64_t> visits);
+
+// A received LearningProgress as the step protocol's record. Throws
+// SampleError for a non-finite value or a step_samples that does not fit
+// the split flag.
+ProgressRecord ToProgressRecord(const iac_msgs_LearningProgress& m);
+// A received RegionStats as the step protocol's record. Throws SampleError
+// for a non-finite mean or a step_samples other than 1 or 3.
+StatsRecord ToStatsRecord(const iac_msgs_RegionStats& m);
 // The sample of a split (views `run_id`).
 iac_msgs_RegionSplit ToSample(const SplitEvent& split, const std::string& run_id);
 

@@ -61,6 +61,7 @@ class Decider {
   ProgressTable& mutable_table() { return table_; }
   Partition& mutable_partition() { return partition_; }
   Policy& policy() { return policy_; }
+  const Policy& policy() const { return policy_; }
   const Decision& decision() const { return decision_; }
   // SM(t) of the last decision.
   std::span<const float> sm() const { return sm_; }

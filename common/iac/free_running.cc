@@ -55,9 +55,9 @@ void FreeRunning::AddProgress(RegionId region, const ProgressRecord& r) {
   if (!newest_ || r.step > *newest_) newest_ = r.step;
 }
 
-void FreeRunning::AddStats(RegionId region, std::uint64_t step, std::vector<float> mean_outcome) {
-  CheckDecided(step);
-  d_.mutable_table().Mutable(region).mean_outcome = std::move(mean_outcome);
+void FreeRunning::AddStats(RegionId region, StatsRecord r) {
+  CheckDecided(r.step);
+  d_.mutable_table().Mutable(region).mean_outcome = std::move(r.mean_outcome);
 }
 
 void FreeRunning::ApplySplits(std::vector<Refusal>& refused) {

@@ -18,7 +18,7 @@
 
 namespace iac {
 
-class FreeRunning {
+class FreeRunning final : public StepResults {
  public:
   // `resumed_at`: the step this selector resumed the run at (0: it started
   // it); results of earlier steps are history, applied without an error.
@@ -29,11 +29,11 @@ class FreeRunning {
   const Decision& Decide(std::span<const float> s);
   std::uint64_t progress_age() const { return age_; }
 
-  // Each throws std::invalid_argument when the result is of a step not yet
-  // decided, or (a split) a second one of its step.
-  void AddSplit(const SplitEvent& s);
-  void AddProgress(RegionId region, const ProgressRecord& r);
-  void AddStats(RegionId region, std::uint64_t step, std::vector<float> mean_outcome);
+  // Each refuses a result of a step not yet decided, or (a split) a second
+  // one of its step.
+  void AddSplit(const SplitEvent& s) override;
+  void AddProgress(RegionId region, const ProgressRecord& r) override;
+  void AddStats(RegionId region, StatsRecord r) override;
   // Applies the queued splits whose parent is a leaf, in step order; a split
   // the partition refuses goes to `refused`.
   void ApplySplits(std::vector<Refusal>& refused);

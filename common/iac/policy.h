@@ -43,6 +43,8 @@ class Policy {
 
   const PolicyParams& params() const { return params_; }
   Rng& rng() { return rng_; }
+  // 64-bit draws of the generator so far (Rng::draws).
+  std::uint64_t draws() const { return rng_.draws(); }
 
   // Stale progress (params().stale_halflife > 0): for each region id, 1 + the
   // number of decisions made when the policy last chose in it or first saw

@@ -107,18 +107,22 @@ bool LeafValues(const RunHistory& h, const std::set<RegionId>& leaves,
 
 }  // namespace
 
-bool RunHistory::AddProgress(RegionId region, const ProgressRecord& r) {
+void RunHistory::AddProgress(RegionId region, const ProgressRecord& r) {
   const auto it = progress.find(region);
-  if (it != progress.end() && it->second.step >= r.step) return false;
+  if (it != progress.end() && it->second.step >= r.step) {
+    throw std::invalid_argument("not newer than the progress of region " + Str(region) +
+                                " already in (step " + Str(it->second.step) + ")");
+  }
   progress.insert_or_assign(region, r);
-  return true;
 }
 
-bool RunHistory::AddStats(RegionId region, StatsRecord r) {
+void RunHistory::AddStats(RegionId region, StatsRecord r) {
   const auto it = stats.find(region);
-  if (it != stats.end() && it->second.step >= r.step) return false;
+  if (it != stats.end() && it->second.step >= r.step) {
+    throw std::invalid_argument("not newer than the statistics of region " + Str(region) +
+                                " already in (step " + Str(it->second.step) + ")");
+  }
   stats.insert_or_assign(region, std::move(r));
-  return true;
 }
 
 std::variant<ResumePoint, std::string> BuildResumePoint(std::uint64_t k, std::uint64_t draws,

@@ -36,9 +36,10 @@ struct RunHistory {
   std::map<RegionId, ProgressRecord> progress;  // the newest of each region
   std::map<RegionId, StatsRecord> stats;        // the newest of each region
 
-  // Keeps `r` for `region` unless an as new one is in (returns false then).
-  bool AddProgress(RegionId region, const ProgressRecord& r);
-  bool AddStats(RegionId region, StatsRecord r);
+  // Keep `r` for `region`; throw std::invalid_argument, keeping what is in,
+  // unless `r` is newer than the record of the region already in.
+  void AddProgress(RegionId region, const ProgressRecord& r);
+  void AddStats(RegionId region, StatsRecord r);
 };
 
 // The point at which a Decider continues at step k >= 1 (`draws` and

@@ -1,5 +1,6 @@
 #include "common/iac/step.h"
 
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 
@@ -32,6 +33,29 @@ std::vector<ProgressUpdate> RecordProgress(ProgressAssessor& assessor, RegionId 
     out.push_back(ValuesOf(assessor, split->right));
   }
   return out;
+}
+
+void CheckSplitFits(const SplitEvent& split, const WorldSpec& spec) {
+  if (split.dim >= spec.sm_dim()) {
+    throw std::invalid_argument("split of region " + std::to_string(split.parent) +
+                                " cuts dimension " + std::to_string(split.dim) + ", SM has " +
+                                std::to_string(spec.sm_dim()));
+  }
+  const double lo = spec.sm_lo(split.dim), hi = spec.sm_hi(split.dim);
+  if (!(split.cut >= lo && split.cut <= hi)) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, " at %.9g, outside [%.9g, %.9g]", split.cut, lo, hi);
+    throw std::invalid_argument("split of region " + std::to_string(split.parent) +
+                                " cuts dimension " + std::to_string(split.dim) + buf);
+  }
+}
+
+void CheckOutcomeFits(std::span<const float> mean_outcome, const WorldSpec& spec) {
+  if (mean_outcome.size() != spec.sensor_dim()) {
+    throw std::invalid_argument("mean_outcome has " + std::to_string(mean_outcome.size()) +
+                                " values, the world has " + std::to_string(spec.sensor_dim()) +
+                                " sensors");
+  }
 }
 
 void SetProgress(RegionValue& v, const ProgressUpdate& u) {

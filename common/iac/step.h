@@ -7,10 +7,12 @@
 
 #include <cstdint>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "common/iac/partition.h"
 #include "common/iac/progress.h"
+#include "common/iac/spec.h"
 
 namespace iac {
 
@@ -50,6 +52,14 @@ struct StepOutcome {
 // `region` is not a leaf of `assessor` or `split` does not split it.
 std::vector<ProgressUpdate> RecordProgress(ProgressAssessor& assessor, RegionId region,
                                            double error, const std::optional<SplitEvent>& split);
+
+// Throws std::invalid_argument unless `split` cuts a dimension of `spec`'s
+// SM inside its declared range.
+void CheckSplitFits(const SplitEvent& split, const WorldSpec& spec);
+
+// Throws std::invalid_argument unless `mean_outcome` has one value per
+// sensor of `spec`.
+void CheckOutcomeFits(std::span<const float> mean_outcome, const WorldSpec& spec);
 
 // Sets a table entry's progress fields from `u` (the mean outcome is kept).
 void SetProgress(RegionValue& v, const ProgressUpdate& u);

@@ -7,41 +7,40 @@ namespace {
 std::string Str(std::uint64_t v) { return std::to_string(v); }
 }  // namespace
 
-void StepAssembler::Begin(std::uint64_t step, RegionId region) {
+void StepAssembler::Begin(std::uint64_t step, RegionId region, const Partition& replica) {
   in_flight_ = true;
+  replica_ = &replica;
   step_ = step;
   region_ = region;
 }
 
-void StepAssembler::CheckInFlight(std::uint64_t step, RegionId region,
-                                  const Partition& partition) const {
+void StepAssembler::CheckInFlight(std::uint64_t step, RegionId region) const {
   if (!in_flight_ || step != step_) {
     throw std::invalid_argument("not the step in flight (" + Str(step_) +
                                 (in_flight_ ? ")" : ", not yet decided)"));
   }
-  if (region != region_ && partition.Contains(region)) {
+  if (region != region_ && replica_->Contains(region)) {
     throw std::invalid_argument("region " + Str(region) +
                                 " is neither the region of the step's SM (" + Str(region_) +
                                 ") nor a new one");
   }
 }
 
-void StepAssembler::AddSplit(const SplitEvent& s, const Partition& partition) {
-  CheckInFlight(s.step, s.parent, partition);
+void StepAssembler::AddSplit(const SplitEvent& s) {
+  CheckInFlight(s.step, s.parent);
   if (s.parent != region_) {
     throw std::invalid_argument("splits region " + Str(s.parent) + ", the step's SM is in region " +
                                 Str(region_));
   }
-  if (partition.Contains(s.left) || partition.Contains(s.right)) {
+  if (replica_->Contains(s.left) || replica_->Contains(s.right)) {
     throw std::invalid_argument("child ids already in use");
   }
   if (split_) throw std::invalid_argument("a second split in one step");
   split_ = s;
 }
 
-void StepAssembler::AddProgress(RegionId region, const ProgressRecord& r,
-                                const Partition& partition) {
-  CheckInFlight(r.step, region, partition);
+void StepAssembler::AddProgress(RegionId region, const ProgressRecord& r) {
+  CheckInFlight(r.step, region);
   if (r.step_region != region_) {
     throw std::invalid_argument("error recorded in region " + Str(r.step_region) +
                                 ", the step's SM is in region " + Str(region_));
@@ -50,11 +49,10 @@ void StepAssembler::AddProgress(RegionId region, const ProgressRecord& r,
   progress_.emplace(region, r);
 }
 
-void StepAssembler::AddStats(RegionId region, std::uint64_t step, std::vector<float> mean_outcome,
-                             const Partition& partition) {
-  CheckInFlight(step, region, partition);
+void StepAssembler::AddStats(RegionId region, StatsRecord r) {
+  CheckInFlight(r.step, region);
   if (stats_.count(region)) throw std::invalid_argument("duplicate statistics of the region");
-  stats_.emplace(region, std::move(mean_outcome));
+  stats_.emplace(region, std::move(r.mean_outcome));
 }
 
 RegionUpdate StepAssembler::Take(RegionId id) {

@@ -19,26 +19,36 @@ namespace iac {
 
 // A part of a step that does not belong to it, and why.
 struct Refusal {
-  enum Part { kSplit, kProgress, kStats } part;
+  enum Part { kSplit, kProgress, kStats, kSensors } part;
   std::uint64_t step;
   std::string why;
 };
 
-class StepAssembler {
+// Where a selector puts a step's results as they arrive: the lockstep
+// StepAssembler or the free-running FreeRunning. Each Add throws
+// std::invalid_argument, naming why, for a result that cannot be taken.
+class StepResults {
  public:
-  // Starts collecting step `step`, decided in region `region`; the parts of
+  virtual ~StepResults() = default;
+  virtual void AddSplit(const SplitEvent& s) = 0;
+  virtual void AddProgress(RegionId region, const ProgressRecord& r) = 0;
+  virtual void AddStats(RegionId region, StatsRecord r) = 0;
+};
+
+class StepAssembler final : public StepResults {
+ public:
+  // Starts collecting step `step`, decided in region `region` of `replica`
+  // (the partition before the step; it must outlive the step). The parts of
   // the step before must have been taken by TryComplete.
-  void Begin(std::uint64_t step, RegionId region);
+  void Begin(std::uint64_t step, RegionId region, const Partition& replica);
   bool in_flight() const { return in_flight_; }
 
-  // Each throws std::invalid_argument, naming why, when the part cannot
-  // belong to the step in flight: another step, a region that is neither
-  // the step's nor new in `partition` (the replica before the step), a
+  // Each refuses a part that cannot belong to the step in flight: another
+  // step, a region that is neither the step's nor new in the replica, a
   // duplicate.
-  void AddSplit(const SplitEvent& s, const Partition& partition);
-  void AddProgress(RegionId region, const ProgressRecord& r, const Partition& partition);
-  void AddStats(RegionId region, std::uint64_t step, std::vector<float> mean_outcome,
-                const Partition& partition);
+  void AddSplit(const SplitEvent& s) override;
+  void AddProgress(RegionId region, const ProgressRecord& r) override;
+  void AddStats(RegionId region, StatsRecord r) override;
 
   // The step's outcome once its parts are in: the region's progress and
   // statistics and, if the progress reports a split, the split and both
@@ -47,11 +57,12 @@ class StepAssembler {
   std::optional<StepOutcome> TryComplete(std::vector<Refusal>& refused);
 
  private:
-  void CheckInFlight(std::uint64_t step, RegionId region, const Partition& partition) const;
+  void CheckInFlight(std::uint64_t step, RegionId region) const;
   bool Has(RegionId id) const { return progress_.count(id) && stats_.count(id); }
   RegionUpdate Take(RegionId id);
 
   bool in_flight_ = false;
+  const Partition* replica_ = nullptr;
   std::uint64_t step_ = 0;
   RegionId region_ = 0;
   std::map<RegionId, ProgressRecord> progress_;

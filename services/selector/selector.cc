@@ -12,19 +12,9 @@ namespace iac::svc {
 using dds::TopicId;
 
 namespace {
-
-TopicId TopicOf(Refusal::Part p) {
-  switch (p) {
-    case Refusal::kSplit:
-      return TopicId::kRegionSplit;
-    case Refusal::kProgress:
-      return TopicId::kLearningProgress;
-    case Refusal::kStats:
-      return TopicId::kRegionStats;
-  }
-  return TopicId::kRegionSplit;
-}
-
+// The topic of each Refusal::Part.
+constexpr TopicId kTopicOf[] = {TopicId::kRegionSplit, TopicId::kLearningProgress,
+                                TopicId::kRegionStats, TopicId::kSensorState};
 }  // namespace
 
 Selector::Selector(const dds::ServiceOptions& opts, const Experiment& config, Mode mode)
@@ -79,174 +69,101 @@ void Selector::TakeStatus() {
       return;
     const std::string_view state = dds::View(m.state);
     // The world's step is the command it waits for once the run is on.
-    if (state == "running" || state == "done") world_step_ = m.step;
+    if (state == "running" || state == "done") start_.SetWorldStep(m.step);
   });
 }
 
-void Selector::CheckFits(const StatsRecord& r) const {
-  if (r.mean_outcome.size() != spec_->sensor_dim()) {
-    throw dds::SampleError("mean_outcome has " + std::to_string(r.mean_outcome.size()) +
-                           " values, the world has " + std::to_string(spec_->sensor_dim()) +
-                           " sensors");
-  }
+template <class M, class Early, class On>
+void Selector::Intake(dds::Reader<M>& reader, TopicId topic, Early early, On on) {
+  reader.TakeAll([&](const M& m, const dds_sample_info_t&) {
+    CountReceived();
+    try {
+      dds::CheckRun(m.run_id, run_id_);
+      if (!started_) {
+        early(m);  // kept for the start (a resume needs the history)
+      } else if (!Historical(m.step)) {
+        on(m);
+      }
+    } catch (const std::invalid_argument& e) {
+      Refuse(topic, m.step, e.what());
+    }
+  });
 }
 
 void Selector::TakeSensors() {
-  sensor_reader_.TakeAll([&](const iac_msgs_SensorState& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      const auto v = dds::Values(m.values);
-      const auto visits = dds::Values(m.policy_visits);
-      SensorIn in{m.step, m.policy_draws, std::vector<float>(v.begin(), v.end()),
-                  std::vector<std::uint64_t>(visits.begin(), visits.end())};
-      if (!started_) {
-        // The S(k) to start at: S(0), or the latest the world kept while the
-        // selector was away.
-        early_sensors_.push_back(std::move(in));
-        return;
-      }
-      if (in.step < resumed_at_) return;  // history delivered after the resume
-      OnSensors(std::move(in));
-    } catch (const std::invalid_argument& e) {
-      Refuse(TopicId::kSensorState, m.step, e.what());
-    }
-  });
-}
-
-void Selector::OnSensors(SensorIn in) {
-  const std::uint64_t t = decider_->next_step();
-  const bool in_flight = decider_->in_flight();
-  if (in.step < t || (in.step == t && in_flight)) throw dds::SampleError("stale");
-  if (in.step > t + 1 || (mode_ == Mode::kFree && in.step > t)) {
-    throw dds::SampleError("ahead of the run: the selector is at step " + std::to_string(t));
-  }
-  spec_->CheckSensors(in.values);
-  if (sensors_.count(in.step)) throw dds::SampleError("duplicate sensor state");
-  sensors_.emplace(in.step, std::move(in.values));
+  auto in = [](const iac_msgs_SensorState& m) {
+    const auto v = dds::Values(m.values);
+    const auto visits = dds::Values(m.policy_visits);
+    return SensorRecord{m.step, m.policy_draws, std::vector<float>(v.begin(), v.end()),
+                        std::vector<std::uint64_t>(visits.begin(), visits.end())};
+  };
+  Intake(
+      sensor_reader_, TopicId::kSensorState,
+      [&](const iac_msgs_SensorState& m) { start_.AddSensors(in(m)); },
+      [&](const iac_msgs_SensorState& m) {
+        if (m.step < resumed_at_) return;  // history after the resume
+        sensors_.Add(*decider_, mode_ == Mode::kLockstep, m.step, in(m).values);
+      });
 }
 
 void Selector::TakeSplits() {
-  split_reader_.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      const SplitEvent s = dds::ToSplitEvent(m);
-      if (!started_) {
-        // The TRANSIENT_LOCAL history of a run this selector resumes
-        // (checked against the spec in TryStart).
-        early_.splits.push_back(s);
-        return;
-      }
-      if (Historical(s.step)) return;
-      OnSplit(s);
-    } catch (const std::invalid_argument& e) {
-      Refuse(TopicId::kRegionSplit, m.step, e.what());
-    }
-  });
+  Intake(
+      split_reader_, TopicId::kRegionSplit,
+      [&](const iac_msgs_RegionSplit& m) {
+        start_.history().splits.push_back(dds::ToSplitEvent(m));
+      },
+      [&](const iac_msgs_RegionSplit& m) { OnSplit(dds::ToSplitEvent(m)); });
 }
 
 void Selector::OnSplit(const SplitEvent& s) {
   dds::CheckSplitFits(s, *spec_);
-  if (free_) {
-    free_->AddSplit(s);
-  } else {
-    assembler_.AddSplit(s, decider_->partition());
-  }
+  results_->AddSplit(s);
 }
 
 void Selector::TakeProgress() {
-  progress_reader_.TakeAll([&](const iac_msgs_LearningProgress& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      dds::CheckFinite(m.progress, "progress");
-      dds::CheckFinite(m.mean_error, "mean_error");
-      dds::CheckFinite(m.step_error, "step_error");
-      if (m.step_samples != (m.split ? 3u : 1u)) {
-        throw dds::SampleError("step_samples " + std::to_string(m.step_samples) +
-                               " does not fit split=" + (m.split ? "true" : "false"));
-      }
-      const ProgressRecord r{m.step, ProgressUpdate{m.region, m.progress, m.mean_error, m.errors},
-                             m.step_error, m.step_region, m.split};
-      if (!started_) {
-        // What a resume rebuilds the table from: the newest of each region.
-        if (!early_.AddProgress(m.region, r)) {
-          throw dds::SampleError("not newer than the progress of region " +
-                                 std::to_string(m.region) + " already in");
-        }
-        return;
-      }
-      if (Historical(r.step)) return;
-      OnProgress(m.region, r);
-    } catch (const std::invalid_argument& e) {
-      Refuse(TopicId::kLearningProgress, m.step, e.what());
-    }
-  });
-}
-
-void Selector::OnProgress(RegionId region, const ProgressRecord& r) {
-  if (free_) {
-    free_->AddProgress(region, r);
-  } else {
-    assembler_.AddProgress(region, r, decider_->partition());
-  }
+  Intake(
+      progress_reader_, TopicId::kLearningProgress,
+      [&](const iac_msgs_LearningProgress& m) {
+        start_.history().AddProgress(m.region, dds::ToProgressRecord(m));
+      },
+      [&](const iac_msgs_LearningProgress& m) {
+        results_->AddProgress(m.region, dds::ToProgressRecord(m));
+      });
 }
 
 void Selector::TakeStats() {
-  stats_reader_.TakeAll([&](const iac_msgs_RegionStats& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      const auto mean = dds::Values(m.mean_outcome);
-      dds::CheckFinite(mean, "mean_outcome");
-      if (m.step_samples != 1 && m.step_samples != 3) {
-        throw dds::SampleError("step_samples must be 1 or 3");
-      }
-      StatsRecord r{m.step, std::vector<float>(mean.begin(), mean.end())};
-      if (!started_) {
-        if (!early_.AddStats(m.region, std::move(r))) {
-          throw dds::SampleError("not newer than the statistics of region " +
-                                 std::to_string(m.region) + " already in");
-        }
-        return;
-      }
-      if (Historical(r.step)) return;
-      OnStats(m.region, std::move(r));
-    } catch (const std::invalid_argument& e) {
-      Refuse(TopicId::kRegionStats, m.step, e.what());
-    }
-  });
+  Intake(
+      stats_reader_, TopicId::kRegionStats,
+      [&](const iac_msgs_RegionStats& m) {
+        start_.history().AddStats(m.region, dds::ToStatsRecord(m));
+      },
+      [&](const iac_msgs_RegionStats& m) { OnStats(m.region, dds::ToStatsRecord(m)); });
 }
 
 void Selector::OnStats(RegionId region, StatsRecord r) {
-  CheckFits(r);
-  if (free_) {
-    free_->AddStats(region, r.step, std::move(r.mean_outcome));
-  } else {
-    assembler_.AddStats(region, r.step, std::move(r.mean_outcome), decider_->partition());
-  }
+  CheckOutcomeFits(r.mean_outcome, *spec_);
+  results_->AddStats(region, std::move(r));
 }
 
 void Selector::Advance() {
   if (!decider_ || state() == "starting" || state() == "done") return;
   for (;;) {
     const std::uint64_t t = decider_->next_step();
-    if (!decider_->in_flight()) {
-      if (steps_ != 0 && t >= steps_) {
-        SetState("done");
-        return;
-      }
-      if (!sensors_.count(t)) return;
-      Decide();
-      continue;
+    if (decider_->in_flight()) {
+      std::vector<Refusal> refused;
+      const auto outcome = assembler_.TryComplete(refused);
+      if (!outcome) return;
+      decider_->Apply(*outcome);
+      RefuseAll(refused);
+      set_step(decider_->next_step());
+    } else if (steps_ != 0 && t >= steps_) {
+      return SetState("done");
+    } else if (auto s = sensors_.Take(t)) {
+      assembler_.Begin(t, decider_->Decide(t, *s).region, decider_->partition());
+      Publish(decider_->decision(), t, 0);
+    } else {
+      return;
     }
-    std::vector<Refusal> refused;
-    const auto outcome = assembler_.TryComplete(refused);
-    if (!outcome) return;
-    decider_->Apply(*outcome);
-    RefuseAll(refused);
-    set_step(decider_->next_step());
   }
 }
 
@@ -256,55 +173,32 @@ void Selector::AdvanceFree() {
   free_->ApplySplits(refused);
   RefuseAll(refused);
   const std::uint64_t t = decider_->next_step();
-  if (steps_ != 0 && t >= steps_) {
-    if (free_->Done(steps_)) {
-      // deploy/bench-stack reads this line.
-      spdlog::info("free-running: {} decisions, progress age mean {:.1f}, max {} steps",
-                   free_->decisions(), free_->mean_age(), free_->max_age());
-      SetState("done");
+  if (steps_ == 0 || t < steps_) {
+    if (auto s = sensors_.Take(t)) {
+      Publish(free_->Decide(*s), t, free_->progress_age());
+      set_step(decider_->next_step());  // nothing to wait for but S(t+1)
     }
-    return;
+  } else if (free_->Done(steps_)) {
+    // deploy/bench-stack reads this line.
+    spdlog::info("free-running: {} decisions, progress age mean {:.1f}, max {} steps",
+                 free_->decisions(), free_->mean_age(), free_->max_age());
+    SetState("done");
   }
-  if (sensors_.count(t)) Decide();
-}
-
-void Selector::Decide() {
-  const std::uint64_t t = decider_->next_step();
-  const std::vector<float> s = std::move(sensors_.at(t));
-  sensors_.erase(t);
-  if (free_) {
-    const Decision& d = free_->Decide(s);
-    Publish(d, t, free_->progress_age());
-    set_step(decider_->next_step());  // nothing to wait for but S(t+1)
-  } else {
-    const Decision& d = decider_->Decide(t, s);
-    assembler_.Begin(t, d.region);
-    Publish(d, t, 0);
-  }
-  if (state() == "ready") SetState("running");
 }
 
 void Selector::Publish(const Decision& d, std::uint64_t step, std::uint64_t age) {
-  // What a restarted selector resumes its policy from (the world echoes both
-  // in SensorState(t+1)).
-  const std::vector<std::uint64_t> visits = decider_->policy().Visits();
-  iac_msgs_MotorCommand m{};
-  m.run_id = dds::Str(run_id_);
-  m.step = step;
-  m.values = dds::FloatSeq(d.action);
-  m.greedy = d.greedy;
-  m.region = d.region;
-  m.expected_reward = d.expected_reward;
-  m.progress_age = age;  // completed steps whose progress the decision did not see
-  m.policy_draws = decider_->policy().rng().draws();
-  m.policy_visits = dds::U64Seq(visits);
+  // The policy's state goes with the command: the world echoes it in
+  // SensorState(t+1), where a restarted selector resumes from.
+  const Policy& policy = decider_->policy();
+  const std::vector<std::uint64_t> visits = policy.Visits();
+  command_writer_.Write(dds::ToCommand(d, run_id_, step, age, policy.draws(), visits));
   set_progress_age(age);
-  command_writer_.Write(m);
   CountPublished();
+  if (state() == "ready") SetState("running");
 }
 
 void Selector::RefuseAll(const std::vector<Refusal>& refused) {
-  for (const Refusal& r : refused) Refuse(TopicOf(r.part), r.step, r.why);
+  for (const Refusal& r : refused) Refuse(kTopicOf[r.part], r.step, r.why);
 }
 
 }  // namespace iac::svc

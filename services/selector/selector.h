@@ -1,35 +1,25 @@
-// The action selector (paper §4.6; docs/architecture.md): a thin DDS adapter
-// over iac::Decider, the selector's side of the step protocol. It moves
-// samples in and out: SensorState and the step's results (RegionSplit,
-// LearningProgress, RegionStats) in, MotorCommand out. In lockstep a
-// StepAssembler collects step t's results and the Decider applies them before
-// M(t+1) is decided, so a run over DDS makes the decisions of the in-process
-// run of the seed. Free-running, iac::FreeRunning decides each step as soon
-// as S(t) is in, on the newest values it has.
-//
-// A selector that is killed and started again (same flags) resumes the run:
-// the world's heartbeat says which command it waits for, k; SensorState(k),
-// which the world keeps for late joiners, says how far the policy's
-// generator had drawn and its stale-progress visits; the partition and the
-// table come from the TRANSIENT_LOCAL splits, progress and statistics
-// (iac::BuildResumePoint). In lockstep the resumed run equals the
-// uninterrupted one (policies IAC, MAX and RANDOM, every option;
-// GLOBAL_PROGRESS keeps a memory of recent errors that no topic holds, and
-// is refused).
+// The action selector (paper §4.6; docs/architecture.md, "The step
+// protocol"): a thin DDS adapter over iac::Decider. SensorState and a step's
+// results (RegionSplit, LearningProgress, RegionStats) come in; MotorCommand
+// goes out. Lockstep, an iac::StepAssembler collects step t's results and the
+// Decider applies them before M(t+1), so the run equals the in-process run
+// of the seed; free-running, iac::FreeRunning decides as soon as S(t) is in.
+// Killed and started again with the same flags, it resumes the run where the
+// world waits (iac::RunStart; policies IAC, MAX and RANDOM with every option;
+// GLOBAL_PROGRESS's memory of recent errors is on no topic, and is refused).
 #pragma once
 
 #include <chrono>
 #include <cstdint>
-#include <map>
 #include <memory>
 #include <optional>
-#include <string>
 #include <vector>
 
 #include "common/dds/service.h"
 #include "common/iac/decider.h"
 #include "common/iac/free_running.h"
-#include "common/iac/resume.h"
+#include "common/iac/run_start.h"
+#include "common/iac/sensor_queue.h"
 #include "common/iac/step_assembler.h"
 
 namespace iac::svc {
@@ -52,34 +42,24 @@ class Selector final : public dds::Service {
   bool Prepared() const override { return decider_ != nullptr; }
 
  private:
-  // A SensorState, copied out of its loan.
-  struct SensorIn {
-    std::uint64_t step, policy_draws;
-    std::vector<float> values;
-    std::vector<std::uint64_t> policy_visits;
-  };
+  // Takes the samples of `reader`: checks the run id, then hands each to
+  // `early` before the run has started here, to `on` after (unless it is
+  // history); refuses a sample either throws std::invalid_argument for.
+  template <class M, class Early, class On>
+  void Intake(dds::Reader<M>& reader, dds::TopicId topic, Early early, On on);
   void TakeSpec();
   void TakeStatus();
   void TakeSensors();
   void TakeSplits();
   void TakeProgress();
   void TakeStats();
-  // What each result does once the run has started here; throw
+  // What a sample does once the run has started here; throw
   // std::invalid_argument to refuse it.
-  void OnSensors(SensorIn in);
   void OnSplit(const SplitEvent& s);
-  void OnProgress(RegionId region, const ProgressRecord& r);
   void OnStats(RegionId region, StatsRecord r);
-  // Throws SampleError unless the statistics fit the world spec.
-  void CheckFits(const StatsRecord& r) const;
   // Before the run has started here: starts it at S(0), or resumes it at
-  // S(k), k the step the world waits for, once what the resume needs is in.
+  // S(k), once iac::RunStart says the history is in.
   void TryStart();
-  // The newest early S(k) that fits the spec becomes start_.
-  void PickStart();
-  // Lockstep resume at step k: resumes the Decider if the early samples hold
-  // everything up to step k-1; returns whether it did.
-  bool ResumeLockstep(std::uint64_t k);
   // Hands the early results to the handlers (free-running resume; or a fresh
   // start, where they are refused as not the step in flight).
   void ReplayEarly();
@@ -91,11 +71,8 @@ class Selector final : public dds::Service {
   // Decides and applies steps while their inputs are in.
   void Advance();
   void AdvanceFree();
-  void Decide();
   void Publish(const Decision& d, std::uint64_t step, std::uint64_t age);
   void RefuseAll(const std::vector<Refusal>& refused);
-  // Logs `what` at most every 2 s (a resume that waits).
-  void LogWaiting(const std::string& what);
 
   Mode mode_;
   dds::Topic<iac_msgs_WorldSpec> spec_topic_;
@@ -116,18 +93,13 @@ class Selector final : public dds::Service {
   std::unique_ptr<Decider> decider_;
   std::unique_ptr<FreeRunning> free_;
   StepAssembler assembler_;
+  StepResults* results_ = nullptr;  // assembler_ or *free_, once started
   std::uint64_t steps_ = 0;
-  std::map<std::uint64_t, std::vector<float>> sensors_;  // S(step)
-  // Before the run has started here (no S(t) accepted yet): what came in,
-  // kept for a resume.
+  SensorQueue sensors_;
+  // Before the run has started here (no S(t) accepted yet), what came in.
   bool started_ = false;
   std::uint64_t resumed_at_ = 0;
-  std::vector<SensorIn> early_sensors_;
-  RunHistory early_;
-  std::optional<SensorIn> start_;  // the newest S(k) in
-  // The step the world waits for, from its latest heartbeat (running or
-  // done): the S(k) to start at is S(world_step_), not an older one.
-  std::optional<std::uint64_t> world_step_;
+  RunStart start_;
   std::chrono::steady_clock::time_point last_wait_log_{};
 };
 

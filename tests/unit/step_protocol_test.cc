@@ -151,6 +151,9 @@ RunHistory HistoryBefore(const std::vector<Step>& run, std::uint64_t k) {
                     ProgressRecord{t, u.value, o.error, o.region, o.split.has_value()});
       h.AddStats(u.value.region, StatsRecord{t, u.mean_outcome});
     }
+    if (t > 0) {  // an older record of a region is refused
+      EXPECT_THROW(h.AddStats(o.region, StatsRecord{t - 1, {}}), std::invalid_argument);
+    }
   }
   return h;
 }
@@ -227,16 +230,16 @@ TEST(StepAssembler, AnyOrderGivesTheLearnersOutcome) {
   const StepOutcome& o = split_at->outcome;
   Partition before;  // the replica before the step: the root only (first split)
   StepAssembler a;
-  a.Begin(o.step, o.region);
+  a.Begin(o.step, o.region, before);
   std::vector<Refusal> refused;
   // Children first, the split last: complete only once everything is in.
   for (std::size_t i = o.updates.size(); i-- > 0;) {
     const RegionUpdate& u = o.updates[i];
-    a.AddStats(u.value.region, o.step, u.mean_outcome, before);
-    a.AddProgress(u.value.region, ProgressRecord{o.step, u.value, o.error, o.region, true}, before);
+    a.AddStats(u.value.region, StatsRecord{o.step, u.mean_outcome});
+    a.AddProgress(u.value.region, ProgressRecord{o.step, u.value, o.error, o.region, true});
     EXPECT_FALSE(a.TryComplete(refused));
   }
-  a.AddSplit(*o.split, before);
+  a.AddSplit(*o.split);
   const auto got = a.TryComplete(refused);
   ASSERT_TRUE(got);
   EXPECT_EQ(*got, o);
@@ -254,16 +257,16 @@ TEST(StepAssembler, RefusesWhatCannotBelongToTheStep) {
   p.Apply(s);  // leaves 1 and 2
   StepAssembler a;
   const ProgressRecord r{5, ProgressUpdate{1, 0.1, 0.2, 3}, 0.2, 1, false};
-  EXPECT_THROW(a.AddProgress(1, r, p), std::invalid_argument);  // nothing in flight
-  a.Begin(5, 1);
+  EXPECT_THROW(a.AddProgress(1, r), std::invalid_argument);  // nothing in flight
+  a.Begin(5, 1, p);
   ProgressRecord other_step = r;
   other_step.step = 4;
-  EXPECT_THROW(a.AddProgress(1, other_step, p), std::invalid_argument);
-  EXPECT_THROW(a.AddStats(2, 5, {0.f}, p), std::invalid_argument);  // an old region, not the step's
-  a.AddProgress(1, r, p);
-  EXPECT_THROW(a.AddProgress(1, r, p), std::invalid_argument);  // duplicate
-  a.AddStats(1, 5, {0.5f}, p);
-  a.AddStats(9, 5, {0.5f}, p);  // a new id: it may be a child, until the step completes
+  EXPECT_THROW(a.AddProgress(1, other_step), std::invalid_argument);
+  EXPECT_THROW(a.AddStats(2, StatsRecord{5, {0.f}}), std::invalid_argument);  // not the step's
+  a.AddProgress(1, r);
+  EXPECT_THROW(a.AddProgress(1, r), std::invalid_argument);  // duplicate
+  a.AddStats(1, StatsRecord{5, {0.5f}});
+  a.AddStats(9, StatsRecord{5, {0.5f}});  // a new id: it may be a child, until the step completes
   std::vector<Refusal> refused;
   const auto o = a.TryComplete(refused);
   ASSERT_TRUE(o);
