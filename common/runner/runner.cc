@@ -17,7 +17,7 @@ Runner::Runner(const Experiment& config, std::uint64_t seed) : config_(config), 
   world_->Reset(seed_);
   learner_ =
       std::make_unique<Learner>(world_->spec(), config_.expert, config_.regions, config_.progress);
-  policy_ = std::make_unique<Policy>(config_.policy, config_.progress, world_->spec(), seed_);
+  decider_ = std::make_unique<Decider>(config_.policy, config_.progress, world_->spec(), seed_);
 }
 
 Runner::~Runner() = default;
@@ -79,14 +79,15 @@ LearnResult Runner::Step(std::uint64_t t, Buffers& b) {
   const WorldSpec& spec = world_->spec();
   const auto now = world_->sensors();
   std::copy(now.begin(), now.end(), b.s.begin());
-  policy_->Choose(learner_->partition(), learner_->table(), b.s, b.d);
+  // The step protocol (common/iac/decider.h), as the selector drives it.
+  b.d = decider_->Decide(t, b.s);
   std::copy(b.d.action.begin(), b.d.action.end(), b.sm.begin());
   std::copy(b.s.begin(), b.s.end(), b.sm.begin() + static_cast<std::ptrdiff_t>(spec.motor_dim()));
   world_->Act(b.d.action);
   const auto next = world_->sensors();
   std::copy(next.begin(), next.end(), b.s_next.begin());
   const LearnResult r = learner_->Learn(b.sm, b.s_next, t);
-  policy_->Observe(b.sm, r.error);
+  decider_->Apply(MakeOutcome(*learner_, r, t));
   world_->Label(b.d.action, b.s_next, b.labels);
   return r;
 }

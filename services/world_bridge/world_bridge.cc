@@ -103,6 +103,7 @@ void WorldBridge::PublishSensors() {
   m.step = t_;
   m.values = dds::FloatSeq(s_);
   m.policy_draws = policy_draws_;
+  m.policy_visits = dds::U64Seq(policy_visits_);
   sensor_writer_.Write(m);
   CountPublished();
 }
@@ -134,6 +135,8 @@ void WorldBridge::Execute(const iac_msgs_MotorCommand& m) {
             sm_.begin() + static_cast<std::ptrdiff_t>(world_->spec().motor_dim()));
   world_->Act(action);
   policy_draws_ = m.policy_draws;
+  const auto visits = dds::Values(m.policy_visits);
+  policy_visits_.assign(visits.begin(), visits.end());
 }
 
 void WorldBridge::PublishTransition() {
