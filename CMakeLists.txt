@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-# C is needed for the C sources idlc generates (DESIGN §6).
+# C is needed for the C sources idlc generates (docs/topics.md).
 project(iac VERSION 0.1.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)

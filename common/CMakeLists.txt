@@ -3,7 +3,7 @@ add_subdirectory(worlds)
 add_subdirectory(config)
 add_subdirectory(runner)
 add_subdirectory(analysis)
-# The DDS layer (DESIGN §4, §6): GLOBAL so that services/ and tests/ see the
+# The DDS layer (docs/architecture.md): GLOBAL so that services/ and tests/ see the
 # imported Cyclone targets too.
 find_package(CycloneDDS REQUIRED GLOBAL)
 add_subdirectory(${PROJECT_SOURCE_DIR}/idl ${PROJECT_BINARY_DIR}/idl)

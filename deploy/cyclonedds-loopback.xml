@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <!--
-  Cyclone DDS 0.10 configuration for a stack on one host (DESIGN.md §6):
+  Cyclone DDS 0.10 configuration for a stack on one host (docs/deploy.md):
   loopback only, no multicast, unicast discovery of the participants on
   127.0.0.1. Every service and every test uses it (CYCLONEDDS_URI=file://...),
   so that nothing is ever sent on eth0. Domain id="any": it applies to every

@@ -1,4 +1,4 @@
-# The DDS topic types (DESIGN §4), generated with idlc into C, type
+# The DDS topic types (docs/topics.md), generated with idlc into C, type
 # information kept (no -t). The generated code is compiled in a library of its
 # own, without iac_warnings' -Werror flags.
 idlc_generate(TARGET iac_msgs_idl FILES ${CMAKE_CURRENT_SOURCE_DIR}/iac.idl)

@@ -41,7 +41,7 @@ add_test(NAME remote_robot_netns
                  ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
 set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
 
-# The experiments' measures and the study's selection rules (issue 5).
+# The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
 iac_test(step_protocol_test SOURCES unit/step_protocol_test.cc LIBS iac_core iac_config iac_worlds)
 iac_test(analysis_test SOURCES experiments/analysis_test.cc LIBS iac_analysis iac_runner)

@@ -1,6 +1,6 @@
 // The partition of SM space into regions (paper §4.3): a binary tree of cuts
 // whose leaves are the regions. It holds no exemplars, so that an action
-// selector can replicate it from split events alone (DESIGN §4).
+// selector can replicate it from split events alone (docs/architecture.md).
 #pragma once
 
 #include <cstdint>

@@ -1,5 +1,5 @@
-// The seeded generator behind every random draw (DESIGN §1: same seed and
-// config give the same run, bit for bit). Uniform draws are computed from the
+// The seeded generator behind every random draw (docs/algorithm.md: the same
+// seed and config give the same run, bit for bit). Uniform draws are computed from the
 // raw 64-bit output, not through std:: distributions, whose algorithms are
 // implementation-defined; so a run is the same on every standard library.
 // It counts its raw 64-bit draws, so that a process that died can bring a

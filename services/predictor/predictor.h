@@ -1,4 +1,4 @@
-// The predictor-and-region service (DESIGN §4): wraps iac::Learner. For each
+// The predictor-and-region service (docs/architecture.md): wraps iac::Learner. For each
 // Transition (SM(t), S(t+1)) it measures the error of the region's expert,
 // learns the exemplar, and publishes the PredictionError, the RegionSplit if
 // criterion C1 split the region, and the RegionStats of the regions it

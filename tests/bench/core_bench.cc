@@ -1,4 +1,4 @@
-// Benchmarks of the IAC core (issue 2): predict + insert in a tree of 1 k to
+// Benchmarks of the IAC core: predict + insert in a tree of 1 k to
 // 3 M exemplars of 8 and 20 floats, action choice among K candidates, memory
 // per exemplar, and whole toy-room steps. Run: deploy/bootstrap.sh bench.
 #include <benchmark/benchmark.h>

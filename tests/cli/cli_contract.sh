@@ -134,10 +134,21 @@ mkdir -p "$work/stack"
 check 2 "stack_check.py DIR DIR (no recording)" "$py/stack_check.py" "$work/stack" "$work/stack" &&
   stderr_has stack_check.py '^stack_check.py: error: no recording'
 
-# ---- the launchers' own programs: their help
-help iac-run "$BUILD/services/runner/iac-run"
-help iac-experiment "$BUILD/services/experiments/iac-experiment"
+# ---- the runner, the experiment driver and the launcher
+run=$BUILD/services/runner/iac-run
+experiment=$BUILD/services/experiments/iac-experiment
+help iac-run "$run"
+bad_flag iac-run iac-run "$run"
+check 2 "iac-run --config MISSING" "$run" --config "$missing" &&
+  stderr_has iac-run "^iac-run: error: .*$missing"
+help iac-experiment "$experiment"
+bad_flag iac-experiment iac-experiment "$experiment"
 help deploy/iac-stack "$ROOT/deploy/iac-stack"
+bad_flag iac-stack deploy/iac-stack "$ROOT/deploy/iac-stack" up
+check 2 "deploy/iac-stack (no subcommand)" "$ROOT/deploy/iac-stack"
+check 2 "deploy/iac-stack up --domain 999" "$ROOT/deploy/iac-stack" up --domain 999 --dry-run
+help "iac-tool status" "$tool" status
+check 2 "iac-tool status --wait-for no-such-state" "$tool" status --wait-for no-such-state
 
 if ((failures)); then
   echo "$failures check(s) failed"

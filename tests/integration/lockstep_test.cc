@@ -1,4 +1,4 @@
-// Integration tests of the distributed stack (DESIGN §4, issue 3): the five
+// Integration tests of the distributed stack (docs/architecture.md): the five
 // real service executables, on a domain id of each test's own over the
 // loopback Cyclone XML, against the in-process iac::Runner of the same seed.
 #include <gtest/gtest.h>

@@ -1,8 +1,7 @@
 // Integration test of a selector that dies in the middle of a lockstep run
-// (issue 3: "the selector killed with SIGKILL and started again resumes the
-// run"): the real service executables, on a domain id of the test's own, and
-// the in-process iac::Runner of the same seed that the resumed run must still
-// equal, action for action and split for split.
+// and, started again, resumes it (docs/architecture.md): the real service executables, on a domain
+// id of the test's own, and the in-process iac::Runner of the same seed that the resumed run must
+// still equal, action for action and split for split.
 #include <gtest/gtest.h>
 #include <signal.h>
 

@@ -176,3 +176,20 @@ TEST(LearnerMonolithicTest, OneExpertSeesEveryExemplar) {
 
 }  // namespace
 }  // namespace iac
+
+namespace iac {
+namespace {
+
+TEST(LearnerOptions, ABadRegionParameterIsInvalidAndTheConstructorAsserts) {
+  // Validated once where the config becomes options (Invalid); the
+  // constructor only asserts, naming the field.
+  RegionParams r;
+  r.split_threshold = 1;
+  const auto bad = Invalid(r);
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->field, "split_threshold");
+  EXPECT_DEATH(Learner(ToySpec(), ExpertParams{}, r, ProgressParams{}), "split_threshold");
+}
+
+}  // namespace
+}  // namespace iac

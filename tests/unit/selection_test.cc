@@ -141,19 +141,19 @@ TEST_F(RuleOnPartition, StaleDecayBringsAnUnvisitedNegativeRegionBack) {
   EXPECT_LE(first_right, 6);
 }
 
-TEST(SelectionTest, PolicyRefusesANonPositiveTemperature) {
+TEST(SelectionTest, ANonPositiveTemperatureIsInvalidAndThePolicyAsserts) {
+  // Validated once where the config becomes options; the constructor only
+  // asserts (aborting, with the field named).
   WorldSpec spec;
   spec.name = "line";
   spec.motors = {{"m", 0.0, 1.0}};
   spec.sensors = {{"s", 0.0, 1.0}};
   PolicyParams p;
   p.temperature = 0;
-  try {
-    Policy policy(p, ProgressParams{}, spec, 1);
-    FAIL() << "no error";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("policy.temperature"), std::string::npos);
-  }
+  const auto bad = Invalid(p);
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->field, "temperature");
+  EXPECT_DEATH(Policy(p, ProgressParams{}, spec, 1), "temperature");
 }
 
 }  // namespace

@@ -46,7 +46,7 @@ class Samples {
  public:
   Samples() {
     Experiment e;
-    e.world = "toy_room";
+    e.world = WorldKind::kToyRoom;
     world_ = MakeWorld(e);
   }
   const World& world() const { return *world_; }
@@ -191,7 +191,7 @@ TEST(RecordedRun, TheFirstWorldSpecCounts) {
   EXPECT_FALSE(run.spec().has_value());
   x.Spec(run);
   Experiment e;
-  e.world = "playground";
+  e.world = WorldKind::kPlayground;
   const dds::WorldSpecSample other(MakeWorld(e)->spec(), "r", 10);
   run.OnWorldSpec(other.get());
   EXPECT_EQ(run.world_name(), "toy_room");
@@ -202,7 +202,7 @@ TEST(LabelWorld, TheRecordedWorldUnlessTheConfigNamesAnother) {
   EXPECT_NE(LabelWorld(std::nullopt, "toy_room"), nullptr);
   EXPECT_EQ(LabelWorld(std::nullopt, "toy_room")->LabelNames(), std::vector<std::string>{"zone"});
   Experiment play;
-  play.world = "playground";
+  play.world = WorldKind::kPlayground;
   EXPECT_NE(LabelWorld(play, "playground"), nullptr);
   EXPECT_EQ(LabelWorld(play, "toy_room"), nullptr);
   EXPECT_EQ(LabelWorld(std::nullopt, "a_real_robot"), nullptr);
