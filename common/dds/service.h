@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "common/config/config.h"
+#include "common/dds/convert.h"
 #include "common/dds/dds.h"
 #include "common/dds/status.h"
 #include "common/dds/topics.h"
@@ -136,6 +137,33 @@ class Service {
   // receive thread it would leave the socket undrained during a burst (a
   // free-running batch), which then drops datagrams: best-effort statuses
   // are lost for good. Queued into the readers' histories, nothing is.
+  // A topic and this service's reader of it.
+  template <class T>
+  struct Input {
+    Topic<T> topic;
+    Reader<T> reader;
+  };
+  template <class T>
+  Input<T> Subscribe() {
+    Topic<T> topic = MakeTopic<T>(participant_);
+    Reader<T> reader = AddReader(topic);
+    return Input<T>{std::move(topic), std::move(reader)};
+  }
+  // Takes every sample of `in`: counts it, checks its run id, and hands it to
+  // `fn`; refuses a sample (Refuse) that either throws std::invalid_argument
+  // for.
+  template <class T, class Fn>
+  void TakeChecked(Input<T>& in, TopicId topic, Fn fn) {
+    in.reader.TakeAll([&](const T& m, const dds_sample_info_t&) {
+      CountReceived();
+      try {
+        CheckRunId(m.run_id);
+        fn(m);
+      } catch (const std::invalid_argument& e) {
+        Refuse(topic, m.step, e.what());
+      }
+    });
+  }
   template <class T>
   Reader<T> AddReader(const Topic<T>& topic) {
     if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == Role::kRecorder) {
@@ -166,6 +194,8 @@ class Service {
   // Refuses a malformed or foreign sample: counts it, logs it, keeps the
   // reason for the status message.
   void Refuse(TopicId topic, std::uint64_t step, const std::string& reason);
+  // Throws SampleError unless `run_id` is this service's run.
+  void CheckRunId(const char* run_id) const { CheckRun(run_id, run_id_); }
   void CountReceived(std::uint64_t n = 1) { received_ += n; }
   void CountPublished(std::uint64_t n = 1) { published_ += n; }
   void set_step(std::uint64_t step) { step_ = step; }

@@ -62,6 +62,11 @@ void Decider::SetValue(const RegionUpdate& u) {
 
 void Decider::Resume(const ResumePoint& p) {
   if (next_ != 0 || in_flight_) throw std::logic_error("Resume on a Decider already in use");
+  if (policy_.params().kind == PolicyKind::kGlobalProgress) {
+    throw std::runtime_error("cannot resume the run at step " + std::to_string(p.step) +
+                             ": the GLOBAL_PROGRESS policy's memory of recent errors is on no "
+                             "topic (a restarted selector resumes IAC, MAX and RANDOM runs)");
+  }
   Partition partition;
   for (const SplitEvent& s : p.splits) partition.Apply(s);
   // Without values (a free-running resume, which takes them as they come)

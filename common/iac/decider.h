@@ -53,7 +53,8 @@ class Decider {
   // the splits, the table from the values, the generator and the policy's
   // visits where they were. Throws std::invalid_argument if the history is
   // inconsistent (a split of a region that is not a leaf, a value of a
-  // region that is not one).
+  // region that is not one), std::runtime_error for GLOBAL_PROGRESS, whose
+  // memory of recent errors is on no topic.
   void Resume(const ResumePoint& p);
 
   const Partition& partition() const { return partition_; }

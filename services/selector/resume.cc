@@ -24,13 +24,7 @@ void Selector::TryStart() {
   }
   const std::uint64_t k = p->start.step;
   if (p->resume) {
-    if (config_.policy.kind == PolicyKind::kGlobalProgress) {
-      throw std::runtime_error(
-          "cannot resume the run at step " + std::to_string(k) +
-          ": the GLOBAL_PROGRESS policy's memory of recent errors is on no topic "
-          "(a restarted selector resumes IAC, MAX and RANDOM runs)");
-    }
-    decider_->Resume(*p->resume);
+    decider_->Resume(*p->resume);  // throws for a policy that cannot resume
     spdlog::info("resuming the run at step {}: {} splits, generator at draw {}", k,
                  p->resume->splits.size(), p->resume->policy_draws);
   }

@@ -20,16 +20,11 @@ constexpr TopicId kTopicOf[] = {TopicId::kRegionSplit, TopicId::kLearningProgres
 Selector::Selector(const dds::ServiceOptions& opts, const Experiment& config, Mode mode)
     : Service(dds::Role::kSelector, opts, config),
       mode_(mode),
-      spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
-      spec_reader_(AddReader(spec_topic_)),
-      sensor_topic_(dds::MakeTopic<iac_msgs_SensorState>(participant_)),
-      sensor_reader_(AddReader(sensor_topic_)),
-      split_topic_(dds::MakeTopic<iac_msgs_RegionSplit>(participant_)),
-      split_reader_(AddReader(split_topic_)),
-      progress_topic_(dds::MakeTopic<iac_msgs_LearningProgress>(participant_)),
-      progress_reader_(AddReader(progress_topic_)),
-      stats_topic_(dds::MakeTopic<iac_msgs_RegionStats>(participant_)),
-      stats_reader_(AddReader(stats_topic_)),
+      spec_in_(Subscribe<iac_msgs_WorldSpec>()),
+      sensor_in_(Subscribe<iac_msgs_SensorState>()),
+      split_in_(Subscribe<iac_msgs_RegionSplit>()),
+      progress_in_(Subscribe<iac_msgs_LearningProgress>()),
+      stats_in_(Subscribe<iac_msgs_RegionStats>()),
       command_topic_(dds::MakeTopic<iac_msgs_MotorCommand>(participant_)),
       command_writer_(dds::MakeWriter(participant_, command_topic_)),
       status_reader_(AddReader(status_topic_)) {
@@ -53,7 +48,7 @@ void Selector::Poll() {
 }
 
 void Selector::TakeSpec() {
-  TakeWorldSpec(spec_reader_, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
+  TakeWorldSpec(spec_in_.reader, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
     // Seeded as iac::Runner seeds it: Rng(seed, 2).
     decider_ = std::make_unique<Decider>(config_.policy, config_.progress, spec, config_.seed,
                                          mode_ == Mode::kLockstep);
@@ -74,18 +69,12 @@ void Selector::TakeStatus() {
 }
 
 template <class M, class Early, class On>
-void Selector::Intake(dds::Reader<M>& reader, TopicId topic, Early early, On on) {
-  reader.TakeAll([&](const M& m, const dds_sample_info_t&) {
-    CountReceived();
-    try {
-      dds::CheckRun(m.run_id, run_id_);
-      if (!started_) {
-        early(m);  // kept for the start (a resume needs the history)
-      } else if (!Historical(m.step)) {
-        on(m);
-      }
-    } catch (const std::invalid_argument& e) {
-      Refuse(topic, m.step, e.what());
+void Selector::Intake(Input<M>& in, TopicId topic, Early early, On on) {
+  TakeChecked(in, topic, [&](const M& m) {
+    if (!started_) {
+      early(m);  // kept for the start (a resume needs the history)
+    } else if (!Historical(m.step)) {
+      on(m);
     }
   });
 }
@@ -98,7 +87,7 @@ void Selector::TakeSensors() {
                         std::vector<std::uint64_t>(visits.begin(), visits.end())};
   };
   Intake(
-      sensor_reader_, TopicId::kSensorState,
+      sensor_in_, TopicId::kSensorState,
       [&](const iac_msgs_SensorState& m) { start_.AddSensors(in(m)); },
       [&](const iac_msgs_SensorState& m) {
         if (m.step < resumed_at_) return;  // history after the resume
@@ -108,7 +97,7 @@ void Selector::TakeSensors() {
 
 void Selector::TakeSplits() {
   Intake(
-      split_reader_, TopicId::kRegionSplit,
+      split_in_, TopicId::kRegionSplit,
       [&](const iac_msgs_RegionSplit& m) {
         start_.history().splits.push_back(dds::ToSplitEvent(m));
       },
@@ -122,7 +111,7 @@ void Selector::OnSplit(const SplitEvent& s) {
 
 void Selector::TakeProgress() {
   Intake(
-      progress_reader_, TopicId::kLearningProgress,
+      progress_in_, TopicId::kLearningProgress,
       [&](const iac_msgs_LearningProgress& m) {
         start_.history().AddProgress(m.region, dds::ToProgressRecord(m));
       },
@@ -133,7 +122,7 @@ void Selector::TakeProgress() {
 
 void Selector::TakeStats() {
   Intake(
-      stats_reader_, TopicId::kRegionStats,
+      stats_in_, TopicId::kRegionStats,
       [&](const iac_msgs_RegionStats& m) {
         start_.history().AddStats(m.region, dds::ToStatsRecord(m));
       },

@@ -42,11 +42,10 @@ class Selector final : public dds::Service {
   bool Prepared() const override { return decider_ != nullptr; }
 
  private:
-  // Takes the samples of `reader`: checks the run id, then hands each to
-  // `early` before the run has started here, to `on` after (unless it is
-  // history); refuses a sample either throws std::invalid_argument for.
+  // Takes the samples of `in` (TakeChecked): each goes to `early` before the
+  // run has started here, to `on` after (unless it is history).
   template <class M, class Early, class On>
-  void Intake(dds::Reader<M>& reader, dds::TopicId topic, Early early, On on);
+  void Intake(Input<M>& in, dds::TopicId topic, Early early, On on);
   void TakeSpec();
   void TakeStatus();
   void TakeSensors();
@@ -75,16 +74,11 @@ class Selector final : public dds::Service {
   void RefuseAll(const std::vector<Refusal>& refused);
 
   Mode mode_;
-  dds::Topic<iac_msgs_WorldSpec> spec_topic_;
-  dds::Reader<iac_msgs_WorldSpec> spec_reader_;
-  dds::Topic<iac_msgs_SensorState> sensor_topic_;
-  dds::Reader<iac_msgs_SensorState> sensor_reader_;
-  dds::Topic<iac_msgs_RegionSplit> split_topic_;
-  dds::Reader<iac_msgs_RegionSplit> split_reader_;
-  dds::Topic<iac_msgs_LearningProgress> progress_topic_;
-  dds::Reader<iac_msgs_LearningProgress> progress_reader_;
-  dds::Topic<iac_msgs_RegionStats> stats_topic_;
-  dds::Reader<iac_msgs_RegionStats> stats_reader_;
+  Input<iac_msgs_WorldSpec> spec_in_;
+  Input<iac_msgs_SensorState> sensor_in_;
+  Input<iac_msgs_RegionSplit> split_in_;
+  Input<iac_msgs_LearningProgress> progress_in_;
+  Input<iac_msgs_RegionStats> stats_in_;
   dds::Topic<iac_msgs_MotorCommand> command_topic_;
   dds::Writer<iac_msgs_MotorCommand> command_writer_;
   dds::Reader<iac_msgs_ServiceStatus> status_reader_;

@@ -197,6 +197,16 @@ TEST(Resume, EveryStepEqualsTheUninterruptedRun) {
   }
 }
 
+TEST(Resume, RefusesGlobalProgress) {
+  const Experiment e = Config({"policy.kind=GLOBAL_PROGRESS"});
+  const auto run = Record(e, 40);
+  auto point = BuildResumePoint(20, run[19].draws, run[19].visits, HistoryBefore(run, 20));
+  ASSERT_TRUE(std::holds_alternative<ResumePoint>(point));
+  auto world = MakeWorld(e);
+  Decider d(e.policy, e.progress, world->spec(), e.seed);
+  EXPECT_THROW(d.Resume(std::get<ResumePoint>(point)), std::runtime_error);
+}
+
 TEST(Resume, NamesWhatIsMissing) {
   const auto run = Record(Config({}), 200);
   std::uint64_t k = 0;
