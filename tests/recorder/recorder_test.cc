@@ -102,9 +102,23 @@ TEST(RecorderTest, CountsEverySampleMissingFromAWritersSequence) {
   auto rec = StartRecorder(dir, domain, run);
   Publisher pub(domain);
   ASSERT_TRUE(pub.WaitMatched(20s)) << ReadFile(rec->log());
+  // The heartbeats are best-effort: the writer matching the recorder's
+  // reader does not mean that reader has matched the writer yet. Heartbeat 1
+  // goes out until the recorder reports a sample received (a repeat of it is
+  // no gap).
+  auto statuses = dds::MakeReader(pub.p, pub.status_topic, "");
+  bool heard = false;
+  for (int i = 0; i < 400 && !heard; ++i) {
+    pub.Status(1, run);
+    std::this_thread::sleep_for(25ms);
+    statuses.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
+      heard = heard || (dds::RoleOf(m) == dds::Role::kRecorder && m.received > 0);
+    });
+  }
+  ASSERT_TRUE(heard) << ReadFile(rec->log());
   // Transitions 0 1 2 _ _ 5 6 _ 8: three missing; heartbeats 1 2 _ 4: one.
   for (std::uint64_t s : {0u, 1u, 2u, 5u, 6u, 8u}) pub.Transition(s, run);
-  for (std::uint64_t h : {1u, 2u, 4u}) pub.Status(h, run);
+  for (std::uint64_t h : {2u, 4u}) pub.Status(h, run);
   std::this_thread::sleep_for(500ms);
   rec->Signal(SIGTERM);
   ASSERT_TRUE(rec->Wait(20s));
