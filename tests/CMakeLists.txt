@@ -18,7 +18,7 @@ add_subdirectory(recorder)
 
 # Integration tests of the DDS stack: the real service executables as child
 # processes, each test on a domain id of its own over the loopback XML.
-foreach(t lockstep_test dds_layer_test resume_test)
+foreach(t lockstep_test dds_layer_test resume_test hang_test)
   iac_test(${t} SOURCES integration/${t}.cc integration/stack.cc LIBS iac_service iac_runner)
   add_dependencies(${t} iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder)
   target_compile_definitions(${t} PRIVATE
@@ -43,6 +43,7 @@ set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1
 
 # The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
+iac_test(watch_test SOURCES unit/watch_test.cc LIBS iac_dds)
 iac_test(step_protocol_test SOURCES unit/step_protocol_test.cc LIBS iac_core iac_config iac_worlds)
 iac_test(analysis_test SOURCES experiments/analysis_test.cc LIBS iac_analysis iac_runner)
 iac_test(experiments_test SOURCES experiments/experiments_test.cc LIBS iac_experiments)

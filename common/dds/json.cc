@@ -126,7 +126,8 @@ nlohmann::json ToJson(const iac_msgs_ServiceStatus& m) {
           {"refused", m.refused},
           {"progress_age", m.progress_age},
           {"pid", m.pid},
-          {"message", View(m.message)}};
+          {"message", View(m.message)},
+          {"waiting_for", View(m.waiting_for)}};
 }
 
 }  // namespace iac::dds

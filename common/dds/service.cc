@@ -115,6 +115,11 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
                  "(deploy/bench-stack: 5)")
       ->check(CLI::Range(0.0, 1000.0))
       ->capture_default_str();
+  app.add_option("--patience", o.patience,
+                 "seconds of waiting for a peer before the service says so in its log and "
+                 "status (state waiting); a peer silent for 1.5 s is named sooner; 0: never")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
 }
@@ -180,7 +185,9 @@ Service::Service(Role role, const ServiceOptions& opts, const Experiment& config
       wake_guard_(participant_),
       listener_(&Service::OnDataAvailable, this),
       status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
-      status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)) {
+      status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)),
+      peer_reader_(AddReader(status_topic_)),
+      watch_(Seconds(opts.patience > 0 ? opts.patience : 1e9), Seconds(1.5)) {
   heartbeat_period_ = Seconds(opts_.heartbeat);
   linger_ = Seconds(opts_.linger);
   waitset_.Attach(wake_guard_.get(), 0);
@@ -309,6 +316,35 @@ void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reaso
   }
 }
 
+void Service::WatchPeers(Clock::time_point now) {
+  peer_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
+    if (View(m.run_id) == run_id_ && View(m.service) != name_) peers_.Heard(RoleOf(m), m.pid, now);
+  });
+  if (opts_.patience <= 0 || (state_ != State::kRunning && state_ != State::kWaiting)) {
+    if (watch_.waiting()) {
+      message_ = saved_message_;
+      waiting_for_.clear();
+    }
+    watch_.Reset();
+    return;
+  }
+  const WaitChange c = watch_.Update(step_, Awaiting(), peers_, now);
+  if (c.kind == WaitChange::kNone) return;
+  if (c.kind == WaitChange::kEnd) {
+    spdlog::info("{}", c.message);
+    message_ = saved_message_;
+    waiting_for_.clear();
+    SetState(State::kRunning);
+    return;
+  }
+  spdlog::warn("{}", c.message);
+  if (c.kind == WaitChange::kStart) saved_message_ = message_;
+  message_ = c.message;
+  waiting_for_ = std::string(ToString(c.peer));
+  if (state_ == State::kWaiting) PublishStatus();
+  SetState(State::kWaiting);
+}
+
 void Service::SetState(State state) {
   if (state == state_) return;
   FlushDeferred();  // what was written before the change goes first
@@ -335,6 +371,7 @@ void Service::PublishStatus() {
   m.progress_age = progress_age_;
   m.pid = static_cast<std::int32_t>(getpid());
   m.message = Str(message_);
+  m.waiting_for = Str(waiting_for_);
   status_writer_.Write(m);
 }
 
@@ -394,6 +431,7 @@ std::optional<Service::Clock::time_point> Service::Turn(Clock::time_point& next_
   Poll();
   Drain();
   now = Clock::now();
+  WatchPeers(now);
   if (state_ == State::kDone && now - done_at_ >= linger_) {
     dispatching_ = false;
     return std::nullopt;

@@ -22,6 +22,7 @@
 #include "common/dds/dds.h"
 #include "common/dds/status.h"
 #include "common/dds/topics.h"
+#include "common/dds/watch.h"
 
 namespace iac::dds {
 
@@ -53,6 +54,7 @@ struct ServiceOptions {
   double linger = 1.0;                              // seconds a service stays up once done
   double heartbeat = 0.5;                           // seconds between ServiceStatus samples
   double batch_ms = 0.0;  // >0: deferred writers send every batch_ms (free-running)
+  double patience = 3.0;  // seconds of waiting for a peer before saying so (0: never)
   std::string log_level = "info";
 };
 
@@ -122,6 +124,10 @@ class Service {
   virtual bool Prepared() const { return true; }
   // Called once, when the service becomes ready.
   virtual void OnReady() {}
+  // What the service waits for now, while running (nullopt: nothing, or
+  // nothing a peer owes it). Run()'s turns announce a wait longer than
+  // --patience (docs/architecture.md, "No silent hang").
+  virtual std::optional<Awaited> Awaiting() const { return std::nullopt; }
 
   // A reader of T tagged with this service's role and run, attached to the
   // waitset.
@@ -252,6 +258,9 @@ class Service {
   void Fail(const std::string& what) noexcept;
   // Sends what the deferred writers hold and logs the counts.
   void Finish() noexcept;
+  // Notes the peers' heartbeats and announces the start and the end of a
+  // wait (kWaiting, the message, waiting_for); mu_ held.
+  void WatchPeers(Clock::time_point now);
 
   std::mutex mu_;                         // the service's state; see the class comment
   std::atomic<std::thread::id> owner_{};  // the thread holding mu_ for Poll()
@@ -272,6 +281,11 @@ class Service {
   std::uint64_t step_ = 0, heartbeat_ = 0, received_ = 0, published_ = 0, refused_ = 0;
   std::uint64_t progress_age_ = 0;
   std::string message_;
+  std::string saved_message_;  // the message before a wait replaced it
+  std::string waiting_for_;    // kWaiting: the role waited for
+  Reader<iac_msgs_ServiceStatus> peer_reader_;
+  PeerBoard peers_;
+  WaitWatch watch_;
   Clock::duration heartbeat_period_{}, linger_{};
   Clock::time_point done_at_{};
   Clock::time_point last_wait_log_{};

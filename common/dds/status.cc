@@ -15,13 +15,14 @@ constexpr std::array<std::pair<Role, std::string_view>, 6> kRoles = {{
     {Role::kTool, "tool"},
 }};
 
-constexpr std::array<std::pair<State, std::string_view>, 6> kStates = {{
+constexpr std::array<std::pair<State, std::string_view>, 7> kStates = {{
     {State::kStarting, "starting"},
     {State::kReady, "ready"},
     {State::kRunning, "running"},
     {State::kDone, "done"},
     {State::kStopping, "stopping"},
     {State::kFailed, "failed"},
+    {State::kWaiting, "waiting"},
 }};
 
 template <class E, std::size_t N>

@@ -22,7 +22,9 @@ enum class Role {
 
 // A service's life cycle: kStarting until it can take part in the run,
 // kReady, kRunning once the run has begun there, kDone once its part is
-// complete; kStopping on a stop request, kFailed after an error.
+// complete; kStopping on a stop request, kFailed after an error. kWaiting:
+// running, but waiting longer than --patience for a peer (back to kRunning
+// when the peer delivers).
 enum class State {
   kStarting = iac_msgs_STARTING,
   kReady = iac_msgs_READY,
@@ -30,6 +32,7 @@ enum class State {
   kDone = iac_msgs_DONE,
   kStopping = iac_msgs_STOPPING,
   kFailed = iac_msgs_FAILED,
+  kWaiting = iac_msgs_WAITING,
 };
 
 // The lower-case names ("world_bridge", "running"); "unknown" for a value

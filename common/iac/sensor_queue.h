@@ -38,6 +38,7 @@ class SensorQueue {
     s_.erase(it);
     return s;
   }
+  bool Has(std::uint64_t step) const { return s_.count(step) != 0; }
   // Keeps S(step) without a check: where a run starts.
   void Start(std::uint64_t step, std::vector<float> s) { s_.emplace(step, std::move(s)); }
 

@@ -55,6 +55,26 @@ void StepAssembler::AddStats(RegionId region, StatsRecord r) {
   stats_.emplace(region, std::move(r.mean_outcome));
 }
 
+std::optional<std::pair<Refusal::Part, std::string>> StepAssembler::Missing() const {
+  if (!in_flight_) return std::nullopt;
+  std::vector<RegionId> regions = {region_};
+  const auto rec = progress_.find(region_);
+  if (rec != progress_.end() && rec->second.split) {
+    if (!split_) return std::pair{Refusal::kSplit, "the split of region " + Str(region_)};
+    regions.push_back(split_->left);
+    regions.push_back(split_->right);
+  }
+  for (RegionId id : regions) {
+    if (!progress_.count(id)) {
+      return std::pair{Refusal::kProgress, "the learning progress of region " + Str(id)};
+    }
+    if (!stats_.count(id)) {
+      return std::pair{Refusal::kStats, "the statistics of region " + Str(id)};
+    }
+  }
+  return std::nullopt;
+}
+
 RegionUpdate StepAssembler::Take(RegionId id) {
   RegionUpdate u{progress_.at(id).value, std::move(stats_.at(id))};
   progress_.erase(id);

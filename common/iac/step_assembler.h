@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "common/iac/partition.h"
@@ -55,6 +56,10 @@ class StepAssembler final : public StepResults {
   // children's. Parts of other regions are then refused: one Refusal each
   // goes to `refused`. The assembler is empty afterwards.
   std::optional<StepOutcome> TryComplete(std::vector<Refusal>& refused);
+  // The first part the step in flight still lacks, and a phrase naming it
+  // ("the learning progress of region 5"); nullopt when nothing is in
+  // flight or every part is in.
+  std::optional<std::pair<Refusal::Part, std::string>> Missing() const;
 
  private:
   void CheckInFlight(std::uint64_t step, RegionId region) const;

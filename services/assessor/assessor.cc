@@ -33,6 +33,15 @@ void Assessor::Poll() {
   Process();
 }
 
+std::optional<dds::Awaited> Assessor::Awaiting() const {
+  if (config_.steps != 0 && next_step_ >= config_.steps) return std::nullopt;
+  const auto head = errors_.find(next_step_);
+  const bool split =
+      head != errors_.end() && !head->second.empty() && head->second.front().caused_split;
+  return dds::Awaited{dds::Role::kPredictor, std::string(split ? "the split" : "the error") +
+                                                 " of step " + std::to_string(next_step_)};
+}
+
 void Assessor::TakeSplits() {
   split_reader_.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
     CountReceived();

@@ -28,6 +28,8 @@ class Assessor final : public dds::Service {
 
  protected:
   void Poll() override;
+  // What the run waits for from a peer now (docs/architecture.md, "No silent hang").
+  std::optional<dds::Awaited> Awaiting() const override;
 
  private:
   // A received PredictionError, waiting for its turn (and for its split).

@@ -34,6 +34,12 @@ void Predictor::Poll() {
   TakeTransitions();
 }
 
+std::optional<dds::Awaited> Predictor::Awaiting() const {
+  if (!learner_ || (steps_ != 0 && next_step_ >= steps_)) return std::nullopt;
+  return dds::Awaited{dds::Role::kWorldBridge,
+                      "the transition of step " + std::to_string(next_step_)};
+}
+
 void Predictor::TakeSpec() {
   TakeWorldSpec(spec_reader_, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
     // The config's parameters with the world's dimensions; a parameter that

@@ -24,6 +24,8 @@ class Predictor final : public dds::Service {
 
  protected:
   void Poll() override;
+  // What the run waits for from a peer now (docs/architecture.md, "No silent hang").
+  std::optional<dds::Awaited> Awaiting() const override;
   bool Prepared() const override { return learner_ != nullptr; }
 
  private:

@@ -47,6 +47,21 @@ void Selector::Poll() {
   }
 }
 
+std::optional<dds::Awaited> Selector::Awaiting() const {
+  if (!decider_ || !started_) return std::nullopt;
+  const std::uint64_t t = decider_->next_step();
+  const std::string at = " of step " + std::to_string(t);
+  if (decider_->in_flight()) {
+    const auto m = assembler_.Missing();
+    if (!m) return std::nullopt;
+    const dds::Role peer =
+        m->first == Refusal::kProgress ? dds::Role::kAssessor : dds::Role::kPredictor;
+    return dds::Awaited{peer, m->second + at};
+  }
+  if ((steps_ != 0 && t >= steps_) || sensors_.Has(t)) return std::nullopt;
+  return dds::Awaited{dds::Role::kWorldBridge, "the sensor state" + at};
+}
+
 void Selector::TakeSpec() {
   TakeWorldSpec(spec_in_.reader, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
     // Seeded as iac::Runner seeds it: Rng(seed, 2).
@@ -64,7 +79,10 @@ void Selector::TakeStatus() {
       return;
     const dds::State state = dds::StateOf(m);
     // The world's step is the command it waits for once the run is on.
-    if (state == dds::State::kRunning || state == dds::State::kDone) start_.SetWorldStep(m.step);
+    if (state == dds::State::kRunning || state == dds::State::kWaiting ||
+        state == dds::State::kDone) {
+      start_.SetWorldStep(m.step);
+    }
   });
 }
 

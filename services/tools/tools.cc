@@ -38,6 +38,15 @@ bool Filter::Keeps(const std::string& topic) const {
   return !any(exclude);
 }
 
+std::optional<std::string> Filter::Unmatched(const std::vector<std::string>& topics) const {
+  for (const std::string& p : include) {
+    bool hit = false;
+    for (const std::string& t : topics) hit = hit || fnmatch(p.c_str(), t.c_str(), 0) == 0;
+    if (!hit) return p;
+  }
+  return std::nullopt;
+}
+
 namespace {
 
 void Err(const std::string& s) { std::fprintf(stderr, "iac-tool: %s\n", s.c_str()); }
@@ -67,6 +76,40 @@ json MessageJson(const mcap::MessageView& v) {
 }
 
 // Reports how a scan ended; returns the exit code.
+// 2 with a message naming the pattern when `f` includes a topic that `r`
+// does not have; 0 otherwise.
+int CheckTopics(mcap::McapReader& r, const Filter& f, const std::string& file) {
+  std::vector<std::string> topics;
+  for (const auto& [id, c] : r.channels()) topics.push_back(c.topic);
+  const std::optional<std::string> p = f.Unmatched(topics);
+  if (!p) return 0;
+  std::string list;
+  for (const std::string& t : topics) list += (list.empty() ? "" : ", ") + t;
+  Err("error: " + file + " has no topic matching '" + *p +
+      "' (its topics: " + (list.empty() ? "none" : list) + ")");
+  return 2;
+}
+
+// 1 with a message when `fi` is of a damaged file: corrupt, or cut short
+// before any message; 0 for an intact file or one cut short after messages
+// (readable up to its last complete chunk, with a warning).
+int InfoEnd(const mcap::FileInfo& fi, const std::string& file) {
+  if (fi.from_summary || fi.scan.complete()) return 0;
+  if (fi.scan.end == mcap::ScanStatus::End::kCorrupt) {
+    Err("error: " + file + " is corrupt: " + fi.scan.reason + " (the messages before it are " +
+        "readable)");
+    return 1;
+  }
+  if (fi.statistics.message_count == 0) {
+    Err("error: " + file + " holds no message: " +
+        (fi.file_size == 0 ? std::string("the file is empty") : fi.scan.reason));
+    return 1;
+  }
+  Err("warning: " + file + " is cut short (a recorder still running or killed): " + fi.scan.reason +
+      "; " + std::to_string(fi.statistics.message_count) + " messages recovered");
+  return 0;
+}
+
 int ScanEnd(const mcap::ScanStatus& st, const std::string& file) {
   if (st.complete()) return 0;
   if (st.end == mcap::ScanStatus::End::kTruncated) {
@@ -168,7 +211,7 @@ int Info(const std::string& file, bool as_json, std::ostream& out) {
     } else {
       out << mcap::FormatInfo(fi) << MissedLine(rec);
     }
-    return 0;
+    return InfoEnd(fi, file);
   });
 }
 
@@ -176,6 +219,7 @@ int Info(const std::string& file, bool as_json, std::ostream& out) {
 
 int Cat(const std::string& file, const Filter& f, std::uint64_t limit, std::ostream& out) {
   return WithReader(file, [&](mcap::McapReader& r) {
+    if (const int code = CheckTopics(r, f, file)) return code;
     std::uint64_t n = 0;
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
       if (!f.Keeps(v.channel->topic)) return true;
@@ -313,6 +357,7 @@ int Export(const std::string& file, const Filter& f, const std::string& format,
     return 2;
   }
   return WithReader(file, [&](mcap::McapReader& r) {
+    if (const int code = CheckTopics(r, f, file)) return code;
     std::filesystem::create_directories(dir);
     TopicFiles files(dir, format, format == "csv" ? CsvColumns(r, f) : Columns{});
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {

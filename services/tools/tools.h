@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <iosfwd>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -14,6 +15,8 @@ struct Filter {
   std::vector<std::string> include;  // glob patterns of topic names (none: all)
   std::vector<std::string> exclude;
   bool Keeps(const std::string& topic) const;
+  // The first include pattern that matches none of `topics`, if any.
+  std::optional<std::string> Unmatched(const std::vector<std::string>& topics) const;
 };
 
 struct LiveOptions {

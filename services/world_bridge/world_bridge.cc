@@ -160,6 +160,11 @@ void WorldBridge::FinishRun() {
   SetState(dds::State::kDone);
 }
 
+std::optional<dds::Awaited> WorldBridge::Awaiting() const {
+  if (!started_ || t_ >= steps_) return std::nullopt;
+  return dds::Awaited{dds::Role::kSelector, "the motor command of step " + std::to_string(t_)};
+}
+
 void WorldBridge::TakeCommands() {
   command_reader_.TakeAll([&](const iac_msgs_MotorCommand& m, const dds_sample_info_t&) {
     CountReceived();

@@ -37,6 +37,8 @@ class WorldBridge final : public dds::Service {
 
  protected:
   void Poll() override;
+  // What the run waits for from a peer now (docs/architecture.md, "No silent hang").
+  std::optional<dds::Awaited> Awaiting() const override;
 
  private:
   void TakeStatus();

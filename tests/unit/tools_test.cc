@@ -1,13 +1,21 @@
 // iac-tool's runner-layout export (services/tools/runner_layout.h): which
 // recorded steps become rows, the first sample of each kind winning, the
 // greedy flag, the labels, and where the splits go; the world that labels.
+// And the exit codes of info, cat and export on damaged files and unknown
+// topics (docs/cli.md).
+#include "services/tools/tools.h"
+
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <variant>
 #include <vector>
 
 #include "common/dds/convert.h"
+#include "common/mcap/writer.h"
 #include "services/tools/runner_layout.h"
 
 namespace iac::tools {
@@ -206,6 +214,68 @@ TEST(LabelWorld, TheRecordedWorldUnlessTheConfigNamesAnother) {
   EXPECT_NE(LabelWorld(play, "playground"), nullptr);
   EXPECT_EQ(LabelWorld(play, "toy_room"), nullptr);
   EXPECT_EQ(LabelWorld(std::nullopt, "a_real_robot"), nullptr);
+}
+
+}  // namespace
+}  // namespace iac::tools
+
+// ---- exit codes of info, cat and export on damaged files and unknown topics
+
+namespace iac::tools {
+namespace {
+
+// A small complete recording: one channel, "iac/transition", two messages.
+std::filesystem::path SmallRecording(const std::string& name) {
+  const auto path = std::filesystem::path(::testing::TempDir()) / name;
+  auto w = mcap::McapWriter::Create(path);
+  const std::uint16_t schema = w->AddSchema("t", "omgidl", std::string("struct t { long x; };"));
+  const std::uint16_t ch = w->AddChannel(schema, "iac/transition", "cdr");
+  const std::vector<std::uint8_t> data = {0, 1, 0, 0, 7, 0, 0, 0};
+  for (std::uint32_t i = 0; i < 2; ++i) w->Write(mcap::Message{ch, i, 1 + i, 1 + i, data});
+  w->Close();
+  return path;
+}
+
+TEST(ToolExitCodes, InfoOfAnEmptyOrCorruptFileFails) {
+  const auto good = SmallRecording("good.mcap");
+  std::ostringstream out;
+  EXPECT_EQ(Info(good.string(), false, out), 0);
+  const auto empty = std::filesystem::path(::testing::TempDir()) / "empty.mcap";
+  std::ofstream(empty).close();
+  EXPECT_EQ(Info(empty.string(), false, out), 1);
+  // The good file with one byte of its first chunk flipped and no summary
+  // (cut before the footer): the scan meets a bad CRC.
+  std::ifstream in(good, std::ios::binary);
+  std::string bytes((std::istreambuf_iterator<char>(in)), {});
+  bytes = bytes.substr(0, bytes.size() - 40);
+  bytes[bytes.size() / 3] = static_cast<char>(bytes[bytes.size() / 3] ^ 0x5a);
+  const auto bad = std::filesystem::path(::testing::TempDir()) / "bad.mcap";
+  std::ofstream(bad, std::ios::binary) << bytes;
+  EXPECT_NE(Info(bad.string(), false, out), 0);
+}
+
+TEST(ToolExitCodes, AnUnknownTopicIsAUsageError) {
+  const auto good = SmallRecording("topics.mcap");
+  Filter f;
+  f.include = {"iac/no_such_topic"};
+  std::ostringstream out;
+  EXPECT_EQ(Cat(good.string(), f, 0, out), 2);
+  EXPECT_EQ(out.str(), "");  // nothing printed
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "export";
+  EXPECT_EQ(Export(good.string(), f, "csv", dir.string(), out), 2);
+  f.include = {"iac/trans*"};
+  EXPECT_EQ(Cat(good.string(), f, 0, out), 0);
+  EXPECT_NE(out.str().find("iac/transition"), std::string::npos);
+}
+
+TEST(ToolExitCodes, UnmatchedNamesThePatternThatMatchesNothing) {
+  Filter f;
+  f.include = {"iac/*", "x/y"};
+  EXPECT_EQ(f.Unmatched({"iac/transition"}), std::optional<std::string>("x/y"));
+  f.include = {"iac/*"};
+  EXPECT_EQ(f.Unmatched({"iac/transition"}), std::nullopt);
+  f.include = {};
+  EXPECT_EQ(f.Unmatched({}), std::nullopt);
 }
 
 }  // namespace
