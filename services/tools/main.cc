@@ -116,7 +116,9 @@ Command AddReplay(CLI::App& app) {
   c->add_option("--rate", o.rate, "a multiple of the recorded pace")->capture_default_str();
   c->add_flag("--as-fast-as-possible", o.fast, "no pacing");
   c->add_option("--run-id", o.run_id, "run id of the readers --wait-for names");
-  c->add_option("--wait-for", o.wait_for, "roles whose readers must match first (e.g. predictor)")
+  c->add_option("--wait-for", o.wait_for,
+                "roles whose readers must match first and that must report ready (on the status "
+                "topic) before anything but the world spec goes out (e.g. predictor)")
       ->delimiter(',');
   c->add_option("--wait-timeout", o.wait_timeout, "seconds to wait for them")
       ->capture_default_str();

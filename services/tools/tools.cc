@@ -563,6 +563,36 @@ bool WaitForReaders(const ReplayWriters& outs, const ReplayOptions& o) {
   return true;
 }
 
+// Whether every role of --wait-for reports, on the status topic, that it
+// can take part in the run (ready or later) within the timeout: its readers
+// matching ours is not enough, its own writers must have matched their
+// readers too, or what it writes first is lost to them.
+bool WaitForReady(const dds::Participant& p, const ReplayOptions& o) {
+  if (o.wait_for.empty()) return true;
+  auto topic = dds::MakeTopic<iac_msgs_ServiceStatus>(p);
+  auto reader = dds::MakeReader(p, topic, "");
+  std::set<std::string> ready;
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::duration<double>(o.wait_timeout);
+  while (ready.size() < o.wait_for.size()) {
+    reader.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
+      const std::string role(dds::ToString(dds::RoleOf(m)));
+      const dds::State st = dds::StateOf(m);
+      if (dds::View(m.run_id) != o.run_id || st == dds::State::kStarting) return;
+      if (std::find(o.wait_for.begin(), o.wait_for.end(), role) != o.wait_for.end()) {
+        ready.insert(role);
+      }
+    });
+    if (std::chrono::steady_clock::now() > deadline) {
+      Err("error: the roles of --wait-for did not all report ready within " +
+          std::to_string(o.wait_timeout) + " s");
+      return false;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
+
 // Sleeps until a message is due: its log_time's distance from the first
 // message's, divided by `rate`, after construction.
 class Pacer {
@@ -618,13 +648,24 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
     const auto w0 = std::chrono::steady_clock::now();
     Pacer pacer(o.rate);
     std::uint64_t n = 0, bad = 0;
+    // The world spec goes first (the services need it to become ready);
+    // the rest once every role of --wait-for is ready.
+    bool ready = false, unready = false;
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
       auto it = outs.find(v.message.channel_id);
       if (it == outs.end()) return true;
+      if (!ready && *it->second.t->id != dds::TopicId::kWorldSpec) {
+        ready = WaitForReady(p, o);
+        if (!ready) {
+          unready = true;
+          return false;  // stops the scan
+        }
+      }
       if (!o.fast) pacer.WaitFor(v.message.log_time);
       ++(Publish(it->second, v) ? n : bad);
       return true;
     });
+    if (unready) return 1;
     const double secs =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - w0).count();
     out << "replayed " << n << " samples in " << secs << " s";

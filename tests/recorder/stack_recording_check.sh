@@ -116,8 +116,11 @@ fi
 D2=$((DOM + 40))
 A=(--config "$W/out/experiment.json" --domain "$D2" --run-id reccheck --dds-config "$XML"
    --stack predictor,assessor,recorder --linger 0.5)
+# (The recorder takes every topic the predictor and the assessor write, so
+# that their writers match and they report ready, which the replay waits for.)
 "$BUILD/services/iac-recorder" "${A[@]}" --include 'iac/learning_progress' --include 'iac/prediction_error' \
-  --include 'iac/region_split' --include 'iac/service_status' --out "$W/replayed.mcap" >"$W/rec2.log" 2>&1 & pids+=($!); r2=$!
+  --include 'iac/region_split' --include 'iac/region_stats' --include 'iac/service_status' \
+  --out "$W/replayed.mcap" >"$W/rec2.log" 2>&1 & pids+=($!); r2=$!
 "$BUILD/services/iac-predictor" "${A[@]}" >"$W/pred2.log" 2>&1 & pids+=($!); p2=$!
 "$BUILD/services/iac-assessor" "${A[@]}" >"$W/ass2.log" 2>&1 & pids+=($!); a2=$!
 "$TOOL" replay "$REC" --domain "$D2" --include iac/world_spec --include iac/transition --as-fast-as-possible \
