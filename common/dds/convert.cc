@@ -133,8 +133,6 @@ SplitEvent ToSplitEvent(const iac_msgs_RegionSplit& m) {
 void CheckSplitFits(const SplitEvent& split, const WorldSpec& spec) {
   try {
     iac::CheckSplitFits(split, spec);
-  } catch (const SampleError&) {
-    throw;
   } catch (const std::invalid_argument& e) {
     throw SampleError(e.what());
   }

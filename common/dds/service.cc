@@ -187,7 +187,7 @@ Service::Service(Role role, const ServiceOptions& opts, const Experiment& config
       status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
       status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)),
       peer_reader_(AddReader(status_topic_)),
-      watch_(Seconds(opts.patience > 0 ? opts.patience : 1e9), Seconds(1.5)) {
+      watch_(Seconds(opts.patience), Seconds(1.5)) {
   heartbeat_period_ = Seconds(opts_.heartbeat);
   linger_ = Seconds(opts_.linger);
   waitset_.Attach(wake_guard_.get(), 0);

@@ -61,7 +61,10 @@ class WaitWatch {
                     WatchClock::time_point now);
   bool waiting() const { return waiting_; }
   // Forgets the current wait (the service left the running states).
-  void Reset() { since_.reset(), waiting_ = false; }
+  void Reset() {
+    since_.reset();
+    waiting_ = false;
+  }
 
  private:
   WatchClock::duration patience_, gone_after_;

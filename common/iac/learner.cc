@@ -183,19 +183,28 @@ std::size_t Learner::MemoryBytes() const {
 
 namespace iac {
 
-StepOutcome MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step) {
-  StepOutcome o{
-      .step = step, .region = r.region, .error = r.error, .split = r.split, .updates = {}};
-  auto add = [&](RegionId id) {
+void MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step,
+                 StepOutcome& out) {
+  out.step = step;
+  out.region = r.region;
+  out.error = r.error;
+  out.split = r.split;
+  out.updates.resize(r.split ? 3 : 1);
+  auto set = [&](std::size_t i, RegionId id) {
     const RegionValue& v = learner.table().at(id);
-    o.updates.push_back(
-        RegionUpdate{ProgressUpdate{id, v.progress, v.mean_error, v.errors}, v.mean_outcome});
+    out.updates[i].value = ProgressUpdate{id, v.progress, v.mean_error, v.errors};
+    out.updates[i].mean_outcome.assign(v.mean_outcome.begin(), v.mean_outcome.end());
   };
-  add(r.region);
+  set(0, r.region);
   if (r.split) {
-    add(r.split->left);
-    add(r.split->right);
+    set(1, r.split->left);
+    set(2, r.split->right);
   }
+}
+
+StepOutcome MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step) {
+  StepOutcome o;
+  MakeOutcome(learner, r, step, o);
   return o;
 }
 

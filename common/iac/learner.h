@@ -94,5 +94,8 @@ class Learner {
 // The StepOutcome of `r`, the result of learner.Learn at `step`: the values
 // of the touched regions as the learner's table now holds them.
 StepOutcome MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step);
+// The same into `out`, reusing its storage (the runner's hot path).
+void MakeOutcome(const Learner& learner, const LearnResult& r, std::uint64_t step,
+                 StepOutcome& out);
 
 }  // namespace iac

@@ -73,6 +73,7 @@ struct Runner::Buffers {
   std::vector<float> s, s_next, sm;
   std::vector<int> labels;
   Decision d;
+  StepOutcome outcome;  // reused every step
 };
 
 LearnResult Runner::Step(std::uint64_t t, Buffers& b) {
@@ -87,7 +88,8 @@ LearnResult Runner::Step(std::uint64_t t, Buffers& b) {
   const auto next = world_->sensors();
   std::copy(next.begin(), next.end(), b.s_next.begin());
   const LearnResult r = learner_->Learn(b.sm, b.s_next, t);
-  decider_->Apply(MakeOutcome(*learner_, r, t));
+  MakeOutcome(*learner_, r, t, b.outcome);
+  decider_->Apply(b.outcome);
   world_->Label(b.d.action, b.s_next, b.labels);
   return r;
 }

@@ -21,26 +21,6 @@ struct Command {
   std::function<int()> run;
 };
 
-// --domain (default: IAC_DOMAIN, else 0) and --dds-config. A bad IAC_DOMAIN
-// is a usage error when the subcommand runs without --domain.
-void AddLive(CLI::App* c, LiveOptions& live) {
-  std::string bad_env;
-  try {
-    live.domain = iac::cli::DefaultDomain();
-  } catch (const CLI::ValidationError& e) {
-    bad_env = e.what();
-  }
-  auto* domain =
-      c->add_option("--domain", live.domain, "DDS domain id (default: $IAC_DOMAIN, else 0)")
-          ->capture_default_str();
-  c->add_option("--dds-config", live.dds_config,
-                "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
-  if (bad_env.empty()) return;
-  c->callback([domain, bad_env] {
-    if (domain->count() == 0) throw CLI::ValidationError(bad_env);
-  });
-}
-
 void AddFilter(CLI::App* c, Filter& filter) {
   c->add_option("--topic,--include", filter.include,
                 "only topics matching these globs (repeatable)");
@@ -84,7 +64,7 @@ Command AddEcho(CLI::App& app) {
   auto a = std::make_shared<Args>();
   auto* c = app.add_subcommand("echo", "samples of a live topic as JSON lines");
   c->add_option("TOPIC", a->topic, "e.g. iac/transition")->required();
-  AddLive(c, a->live);
+  AddLiveOptions(c, a->live);
   c->add_option("-n,--count", a->count, "exit after this many samples (0: never)");
   c->add_option("--timeout", a->timeout, "exit after this many seconds (0: never)");
   return {c, [a] { return Echo(a->live, a->topic, a->count, a->timeout, std::cout); }};
@@ -93,7 +73,7 @@ Command AddEcho(CLI::App& app) {
 Command AddTop(CLI::App& app) {
   auto o = std::make_shared<TopOptions>();
   auto* c = app.add_subcommand("top", "a live view of the running stack");
-  AddLive(c, o->live);
+  AddLiveOptions(c, o->live);
   c->add_flag("--once", o->once, "print one view (after --window seconds) and exit");
   c->add_flag("--json", o->json, "views as JSON lines");
   c->add_option("--window", o->window, "seconds of samples a view covers")->capture_default_str();
@@ -111,7 +91,7 @@ Command AddReplay(CLI::App& app) {
   ReplayOptions& o = a->o;
   auto* c = app.add_subcommand("replay", "publish a recording again");
   c->add_option("FILE", a->file, "MCAP file")->required();
-  AddLive(c, o.live);
+  AddLiveOptions(c, o.live);
   AddFilter(c, o.filter);
   c->add_option("--rate", o.rate, "a multiple of the recorded pace")->capture_default_str();
   c->add_flag("--as-fast-as-possible", o.fast, "no pacing");

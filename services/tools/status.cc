@@ -187,9 +187,7 @@ int Status(const StatusOptions& o, std::ostream& out) {
 StatusCommand::StatusCommand(CLI::App& app)
     : cmd_(app.add_subcommand("status",
                               "each service's role, state and step, from the live stack")) {
-  cmd_->add_option("--domain", o_.live.domain, "DDS domain id (default: $IAC_DOMAIN, else 0)");
-  cmd_->add_option("--dds-config", o_.live.dds_config,
-                   "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
+  AddLiveOptions(cmd_, o_.live);
   cmd_->add_option("--run-id", o_.run_id, "only the services of this run");
   cmd_->add_option("--service", o_.services,
                    "instance names expected (e.g. world_bridge); without --wait-for, stop "
@@ -204,9 +202,6 @@ StatusCommand::StatusCommand(CLI::App& app)
   cmd_->add_option("--timeout", o_.timeout, "seconds to wait with --wait-for")
       ->capture_default_str();
   cmd_->add_flag("--json", o_.json, "as one JSON object");
-  cmd_->callback([this] {
-    if (cmd_->count("--domain") == 0) o_.live.domain = cli::DefaultDomain();
-  });
 }
 
 }  // namespace iac::tools

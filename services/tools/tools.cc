@@ -2,6 +2,7 @@
 
 #include <fnmatch.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,6 +16,7 @@
 #include <set>
 #include <thread>
 
+#include "common/cli/cli.h"
 #include "common/config/config.h"
 #include "common/dds/convert.h"
 #include "common/dds/raw.h"
@@ -26,6 +28,24 @@
 namespace iac::tools {
 
 using nlohmann::json;
+
+void AddLiveOptions(CLI::App* c, LiveOptions& live) {
+  std::string bad_env;
+  try {
+    live.domain = cli::DefaultDomain();
+  } catch (const CLI::ValidationError& e) {
+    bad_env = e.what();
+  }
+  auto* domain =
+      c->add_option("--domain", live.domain, "DDS domain id (default: $IAC_DOMAIN, else 0)")
+          ->capture_default_str();
+  c->add_option("--dds-config", live.dds_config,
+                "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
+  if (bad_env.empty()) return;
+  c->callback([domain, bad_env] {
+    if (domain->count() == 0) throw CLI::ValidationError(bad_env);
+  });
+}
 
 bool Filter::Keeps(const std::string& topic) const {
   auto any = [&](const std::vector<std::string>& ps) {

@@ -9,6 +9,10 @@
 #include <string>
 #include <vector>
 
+namespace CLI {
+class App;
+}  // namespace CLI
+
 namespace iac::tools {
 
 struct Filter {
@@ -23,6 +27,10 @@ struct LiveOptions {
   std::uint32_t domain = 0;
   std::string dds_config;  // default: the repository's loopback XML
 };
+// Declares --domain (default: IAC_DOMAIN, else 0) and --dds-config on `c`.
+// A bad IAC_DOMAIN is a usage error when the subcommand runs without
+// --domain.
+void AddLiveOptions(CLI::App* c, LiveOptions& live);
 
 int Info(const std::string& file, bool json, std::ostream& out);
 int Cat(const std::string& file, const Filter& f, std::uint64_t limit, std::ostream& out);
