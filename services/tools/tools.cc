@@ -99,6 +99,7 @@ json MessageJson(const mcap::MessageView& v) {
 // 2 with a message naming the pattern when `f` includes a topic that `r`
 // does not have; 0 otherwise.
 int CheckTopics(mcap::McapReader& r, const Filter& f, const std::string& file) {
+  if (f.include.empty()) return 0;  // every topic: nothing to look up
   std::vector<std::string> topics;
   for (const auto& [id, c] : r.channels()) topics.push_back(c.topic);
   const std::optional<std::string> p = f.Unmatched(topics);
