@@ -44,6 +44,7 @@ set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 1
 # The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
 iac_test(watch_test SOURCES unit/watch_test.cc LIBS iac_dds)
+iac_test(shard_test SOURCES unit/shard_test.cc LIBS iac_core iac_config iac_runner)
 iac_test(step_protocol_test SOURCES unit/step_protocol_test.cc LIBS iac_core iac_config iac_worlds)
 iac_test(analysis_test SOURCES experiments/analysis_test.cc LIBS iac_analysis iac_runner)
 iac_test(experiments_test SOURCES experiments/experiments_test.cc LIBS iac_experiments)

@@ -37,6 +37,16 @@ void Learner::CheckSm(std::span<const float> sm) const {
   spec_.CheckSensors(sm.subspan(spec_.motor_dim()));
 }
 
+void Learner::CheckExemplar(std::span<const float> sm, std::span<const float> s_next) const {
+  CheckSm(sm);
+  if (s_next.size() != spec_.sensor_dim()) {
+    throw std::invalid_argument("S(t+1) has " + std::to_string(s_next.size()) + " values, world '" +
+                                spec_.name + "' declares " + std::to_string(spec_.sensor_dim()) +
+                                " sensors");
+  }
+  spec_.CheckSensors(s_next);
+}
+
 void Learner::Predict(std::span<const float> sm, std::span<float> out) const {
   CheckSm(sm);
   if (out.size() != spec_.sensor_dim()) {
@@ -58,16 +68,13 @@ void Learner::PredictUnchecked(RegionId id, std::span<const float> sm, std::span
 
 LearnResult Learner::Learn(std::span<const float> sm, std::span<const float> s_next,
                            std::uint64_t step) {
-  CheckSm(sm);
-  if (s_next.size() != spec_.sensor_dim()) {
-    throw std::invalid_argument("S(t+1) has " + std::to_string(s_next.size()) + " values, world '" +
-                                spec_.name + "' declares " + std::to_string(spec_.sensor_dim()) +
-                                " sensors");
-  }
-  spec_.CheckSensors(s_next);
-
+  CheckExemplar(sm, s_next);
   LearnResult result;
   result.region = partition_.Locate(sm);
+  if (!Holds(result.region) && !global_) {
+    throw std::logic_error("exemplar of step " + std::to_string(step) + " in region " +
+                           std::to_string(result.region) + ", which this learner does not hold");
+  }
   PredictUnchecked(result.region, sm, prediction_);
   double e = 0.0;
   for (std::size_t k = 0; k < s_next.size(); ++k) {
@@ -152,6 +159,88 @@ std::optional<SplitEvent> Learner::MaybeSplit(RegionId id, std::uint64_t step) {
   RefreshOutcome(ev.left);
   RefreshOutcome(ev.right);
   return ev;
+}
+
+bool Learner::Holds(RegionId id) const {
+  return id < regions_.size() && regions_[id].expert != nullptr;
+}
+
+bool Learner::SearchesSplitNext(RegionId id) const {
+  const Region& r = regions_.at(id);
+  const std::size_t n = r.block.size() + 1;
+  return n > region_params_.split_threshold && n >= r.retry_at;
+}
+
+void Learner::ApplyRemoteSplit(const SplitEvent& split) {
+  if (Holds(split.parent)) {
+    throw std::invalid_argument("region " + std::to_string(split.parent) +
+                                " is held here, so only this learner splits it");
+  }
+  if (split.left != regions_.size() || split.right != split.left + 1) {
+    throw std::invalid_argument("split of region " + std::to_string(split.parent) + " into " +
+                                std::to_string(split.left) + " and " + std::to_string(split.right) +
+                                ", the next ids are " + std::to_string(regions_.size()) + " and " +
+                                std::to_string(regions_.size() + 1));
+  }
+  partition_.Apply(split);  // throws for a parent that is not a leaf
+  regions_.emplace_back();
+  regions_.emplace_back();
+}
+
+Learner::RegionState Learner::State(RegionId id) const {
+  if (!Holds(id) || global_) {
+    throw std::invalid_argument("region " + std::to_string(id) + " is not held here");
+  }
+  const Region& r = regions_[id];
+  RegionState out;
+  out.region = id;
+  out.rows.assign(r.block.data(), r.block.data() + r.block.size() * r.block.stride());
+  out.errors = assessor_.at(id).state();
+  out.retry_at = r.retry_at;
+  return out;
+}
+
+Learner::RegionState Learner::Release(RegionId id) {
+  RegionState out = State(id);
+  assessor_.Drop(id);
+  exemplar_count_ -= regions_[id].block.size();
+  regions_[id] = Region{};
+  return out;
+}
+
+void Learner::Adopt(RegionState state) {
+  const RegionId id = state.region;
+  if (!partition_.Contains(id) || !partition_.IsLeaf(id) || Holds(id) || global_) {
+    throw std::invalid_argument("region " + std::to_string(id) + " cannot be adopted here");
+  }
+  const std::size_t stride = spec_.sm_dim() + spec_.sensor_dim();
+  if (state.rows.size() % stride != 0) {
+    throw std::invalid_argument("region " + std::to_string(id) + ": " +
+                                std::to_string(state.rows.size()) +
+                                " values are no whole number of exemplars");
+  }
+  const ProgressParams& pp = assessor_.params();
+  ErrorWindow list = ErrorWindow::FromState(pp.smoothing, pp.window, std::move(state.errors));
+  Region& r = regions_[id];
+  r.block = ExemplarBlock(spec_.sm_dim(), spec_.sensor_dim());
+  r.outcome_sum.assign(spec_.sensor_dim(), 0.0);
+  const std::size_t n = state.rows.size() / stride;
+  r.block.Reserve(n);
+  const std::span<const float> rows(state.rows);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto row = rows.subspan(i * stride, stride);
+    r.block.Append(row.first(spec_.sm_dim()), row.subspan(spec_.sm_dim()));
+    for (std::size_t k = 0; k < spec_.sensor_dim(); ++k)
+      r.outcome_sum[k] += row[spec_.sm_dim() + k];
+  }
+  r.expert = experts_.Make();
+  r.expert->Rebuild(r.block);
+  r.retry_at = state.retry_at;
+  exemplar_count_ += n;
+  SetProgress(table_.Mutable(id),
+              ProgressUpdate{id, list.progress(), list.mean_error(), list.count()});
+  assessor_.Adopt(id, std::move(list));
+  RefreshOutcome(id);
 }
 
 void Learner::RefreshOutcome(RegionId id) {

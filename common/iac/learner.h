@@ -61,6 +61,39 @@ class Learner {
 
   // Checks SM(t) against the spec: motors, primitives and sensors.
   void CheckSm(std::span<const float> sm) const;
+  // Checks an exemplar as Learn does, without learning it.
+  void CheckExemplar(std::span<const float> sm, std::span<const float> s_next) const;
+
+  // A learner that keeps only some leaves, as a predictor shard does
+  // (docs/distribution.md). It knows the whole tree, so that its region ids
+  // stay those of one learner, but holds exemplars, expert and error list
+  // only for the leaves it holds; Learn must only be given exemplars of
+  // those. The monolithic variant cannot be shared out.
+
+  // What a leaf is made of, exactly, to hand it to another learner.
+  struct RegionState {
+    RegionId region = 0;
+    std::vector<float> rows;  // the exemplar rows, oldest first: SM(t) then S(t+1)
+    ErrorWindow::State errors;
+    std::size_t retry_at = 0;
+  };
+  // True if `id` is a leaf whose exemplars and expert are here.
+  bool Holds(RegionId id) const;
+  // True if learning one more exemplar in held leaf `id` runs criterion C1's
+  // split search (the caller must then know every split made before).
+  bool SearchesSplitNext(RegionId id) const;
+  // Applies a split that another learner made of a leaf this one does not
+  // hold. Throws std::invalid_argument if the parent is held, not a leaf, or
+  // the child ids are not the next two ids of the tree.
+  void ApplyRemoteSplit(const SplitEvent& split);
+  // The state of held leaf `id` (a copy).
+  RegionState State(RegionId id) const;
+  // Gives held leaf `id` away: returns its state and keeps only the tree.
+  RegionState Release(RegionId id);
+  // Takes a leaf that this learner does not hold; the expert is rebuilt from
+  // the rows as a split builds a new child's. Throws std::invalid_argument
+  // for an unknown or held region, or rows that do not fit the spec.
+  void Adopt(RegionState state);
 
  private:
   struct Region {

@@ -1,5 +1,6 @@
 #include "common/iac/progress.h"
 
+#include <algorithm>
 #include <stdexcept>
 #include <string>
 
@@ -71,6 +72,23 @@ std::vector<double> ErrorWindow::Tail() const {
   return out;
 }
 
+ErrorWindow ErrorWindow::FromState(std::size_t smoothing, std::size_t window, State s) {
+  const std::size_t cap = smoothing + window + 1;
+  if (s.ring.size() != std::min<std::uint64_t>(s.count, cap)) {
+    throw std::invalid_argument("an error window of " + std::to_string(s.count) +
+                                " errors must hold " +
+                                std::to_string(std::min<std::uint64_t>(s.count, cap)) +
+                                ", it holds " + std::to_string(s.ring.size()));
+  }
+  ErrorWindow w(smoothing, window);
+  w.ring_ = std::move(s.ring);
+  w.ring_.reserve(cap);
+  w.count_ = s.count;
+  w.recent_sum_ = s.recent_sum;
+  w.older_sum_ = s.older_sum;
+  return w;
+}
+
 ProgressAssessor::ProgressAssessor(const ProgressParams& params, RegionId root) : params_(params) {
   AssertValid(Invalid(params), "progress");
   lists_.emplace(root, ErrorWindow(params.smoothing, params.window));
@@ -100,6 +118,22 @@ void ProgressAssessor::Split(const SplitEvent& split) {
   lists_.erase(it);
   lists_.emplace(split.left, inherited);
   lists_.emplace(split.right, std::move(inherited));
+}
+
+ErrorWindow ProgressAssessor::Drop(RegionId region) {
+  auto it = lists_.find(region);
+  if (it == lists_.end()) {
+    throw std::invalid_argument("region " + std::to_string(region) + " has no error list here");
+  }
+  ErrorWindow w = std::move(it->second);
+  lists_.erase(it);
+  return w;
+}
+
+void ProgressAssessor::Adopt(RegionId region, ErrorWindow list) {
+  if (!lists_.emplace(region, std::move(list)).second) {
+    throw std::invalid_argument("region " + std::to_string(region) + " already has an error list");
+  }
 }
 
 const ErrorWindow& ProgressAssessor::at(RegionId region) const {

@@ -35,6 +35,20 @@ class ErrorWindow {
 
   std::size_t smoothing() const { return smoothing_; }
   std::size_t window() const { return window_; }
+
+  // Everything the window holds, exactly (a region handed to another
+  // predictor instance goes on with the same sums, bit for bit).
+  struct State {
+    std::vector<double> ring;  // as stored: error n lives at n % (θ+τ+1)
+    std::uint64_t count = 0;
+    double recent_sum = 0.0;
+    double older_sum = 0.0;
+  };
+  State state() const { return State{ring_, count_, recent_sum_, older_sum_}; }
+  // The window whose state() is `s`; throws std::invalid_argument if `s`
+  // cannot be one of a window of these sizes.
+  static ErrorWindow FromState(std::size_t smoothing, std::size_t window, State s);
+
   bool operator==(const ErrorWindow& o) const { return Tail() == o.Tail() && count_ == o.count_; }
 
  private:
@@ -87,6 +101,11 @@ class ProgressAssessor {
 
   // Throws std::invalid_argument for a region that is not a current leaf.
   const ErrorWindow& at(RegionId region) const;
+  // Takes the list of a leaf that another process now keeps, and gives one
+  // back (predictor shards, docs/distribution.md). Throw std::invalid_argument
+  // for an unknown region, or one that already has a list.
+  ErrorWindow Drop(RegionId region);
+  void Adopt(RegionId region, ErrorWindow list);
   bool Contains(RegionId region) const { return lists_.count(region) != 0; }
   const ProgressParams& params() const { return params_; }
 
