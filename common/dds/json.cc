@@ -19,6 +19,11 @@ nlohmann::json Floats(const dds_sequence_float& s) {
   return a;
 }
 
+nlohmann::json U32s(const dds_sequence_uint32& s) {
+  return nlohmann::json(
+      std::vector<std::uint32_t>(s._buffer, s._buffer + (s._buffer ? s._length : 0u)));
+}
+
 nlohmann::json Channels(const dds_sequence_iac_msgs_Channel& s) {
   nlohmann::json a = nlohmann::json::array();
   for (std::uint32_t i = 0; i < s._length; ++i) {
@@ -87,9 +92,33 @@ nlohmann::json ToJson(const iac_msgs_PredictionError& m) {
 }
 
 nlohmann::json ToJson(const iac_msgs_RegionSplit& m) {
-  return {{"region", m.region}, {"run_id", View(m.run_id)},   {"step", m.step},
-          {"left", m.left},     {"right", m.right},           {"dim", m.dim},
-          {"cut", m.cut},       {"left_count", m.left_count}, {"right_count", m.right_count}};
+  return {{"region", m.region},
+          {"run_id", View(m.run_id)},
+          {"step", m.step},
+          {"left", m.left},
+          {"right", m.right},
+          {"dim", m.dim},
+          {"cut", m.cut},
+          {"left_count", m.left_count},
+          {"right_count", m.right_count},
+          {"left_owners", U32s(m.left_owners)},
+          {"right_owners", U32s(m.right_owners)}};
+}
+
+nlohmann::json ToJson(const iac_msgs_RegionHandover& m) {
+  return {
+      {"region", m.region},
+      {"run_id", View(m.run_id)},
+      {"step", m.step},
+      {"owners", U32s(m.owners)},
+      {"rows", Floats(m.rows)},
+      {"error_ring", std::vector<double>(m.error_ring._buffer,
+                                         m.error_ring._buffer +
+                                             (m.error_ring._buffer ? m.error_ring._length : 0u))},
+      {"errors", m.errors},
+      {"recent_sum", m.recent_sum},
+      {"older_sum", m.older_sum},
+      {"retry_at", m.retry_at}};
 }
 
 nlohmann::json ToJson(const iac_msgs_RegionStats& m) {

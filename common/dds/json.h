@@ -18,5 +18,6 @@ nlohmann::json ToJson(const iac_msgs_RegionSplit& m);
 nlohmann::json ToJson(const iac_msgs_RegionStats& m);
 nlohmann::json ToJson(const iac_msgs_LearningProgress& m);
 nlohmann::json ToJson(const iac_msgs_ServiceStatus& m);
+nlohmann::json ToJson(const iac_msgs_RegionHandover& m);
 
 }  // namespace iac::dds

@@ -28,6 +28,7 @@ const std::vector<RawTopic>& StackRawTopics() {
     add(TopicId::kRegionStats, &iac_msgs_RegionStats_desc);
     add(TopicId::kLearningProgress, &iac_msgs_LearningProgress_desc);
     add(TopicId::kServiceStatus, &iac_msgs_ServiceStatus_desc);
+    add(TopicId::kRegionHandover, &iac_msgs_RegionHandover_desc);
     return t;
   }();
   return topics;
@@ -206,6 +207,8 @@ nlohmann::json SampleJson(TopicId id, const void* s) {
       return ToJson(*static_cast<const iac_msgs_LearningProgress*>(s));
     case TopicId::kServiceStatus:
       return ToJson(*static_cast<const iac_msgs_ServiceStatus*>(s));
+    case TopicId::kRegionHandover:
+      return ToJson(*static_cast<const iac_msgs_RegionHandover*>(s));
   }
   return nullptr;
 }

@@ -36,7 +36,7 @@ struct RawTopic {
   std::optional<TopicId> id;  // set for the stack's own topics
 };
 
-// The stack's nine topics, in TopicTable() order.
+// The stack's topics, in TopicTable() order.
 const std::vector<RawTopic>& StackRawTopics();
 // The stack topic named `name`, or null.
 const RawTopic* FindStackTopic(const std::string& name);

@@ -120,6 +120,11 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
                  "status (state waiting); a peer silent for 1.5 s is named sooner; 0: never")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
+  app.add_option("--predictors", o.predictors,
+                 "predictor instances of the run (docs/distribution.md); with more than one, "
+                 "writers wait for the readers of predictor-1 ... predictor-N")
+      ->check(CLI::Range(1u, 64u))
+      ->capture_default_str();
   app.add_option("--log-level", o.log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
 }
@@ -188,6 +193,8 @@ Service::Service(Role role, const ServiceOptions& opts, const Experiment& config
       status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)),
       peer_reader_(AddReader(status_topic_)),
       watch_(Seconds(opts.patience), Seconds(1.5)) {
+  const bool shard = role_ == Role::kPredictor && opts_.predictors > 1;
+  reader_tag_ = ReaderTag(shard ? name_ : std::string(ToString(role_)), run_id_);
   heartbeat_period_ = Seconds(opts_.heartbeat);
   linger_ = Seconds(opts_.linger);
   waitset_.Attach(wake_guard_.get(), 0);
@@ -252,7 +259,15 @@ void Service::RequireReaders(const WriterBase& w, TopicId topic) {
   Requirement req{&w, topic, {}};
   for (std::string_view text : Info(topic).readers) {
     const std::optional<Role> r = RoleFromString(text);
-    if (r && *r != role_ && InStack(*r)) req.tags.push_back(ReaderTag(*r, run_id_));
+    if (!r || !InStack(*r)) continue;
+    if (*r == Role::kPredictor && opts_.predictors > 1) {
+      for (std::uint32_t k = 1; k <= opts_.predictors; ++k) {  // every instance but this one
+        const std::string name = std::string(kPredictor) + "-" + std::to_string(k);
+        if (name != name_) req.tags.push_back(ReaderTag(name, run_id_));
+      }
+    } else if (*r != role_) {
+      req.tags.push_back(ReaderTag(*r, run_id_));
+    }
   }
   requirements_.push_back(std::move(req));
 }

@@ -20,6 +20,7 @@
 #include "common/config/config.h"
 #include "common/dds/convert.h"
 #include "common/dds/dds.h"
+#include "common/dds/shard_wire.h"
 #include "common/dds/status.h"
 #include "common/dds/topics.h"
 #include "common/dds/watch.h"
@@ -55,6 +56,10 @@ struct ServiceOptions {
   double heartbeat = 0.5;                           // seconds between ServiceStatus samples
   double batch_ms = 0.0;  // >0: deferred writers send every batch_ms (free-running)
   double patience = 3.0;  // seconds of waiting for a peer before saying so (0: never)
+  // Predictor instances of the run (docs/distribution.md): with more than
+  // one, instance K is named predictor-K, tags its readers so, and writers
+  // wait for the readers of every instance.
+  std::uint32_t predictors = 1;
   std::string log_level = "info";
 };
 
@@ -173,11 +178,11 @@ class Service {
   template <class T>
   Reader<T> AddReader(const Topic<T>& topic) {
     if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == Role::kRecorder) {
-      Reader<T> r = MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_));
+      Reader<T> r = MakeReader<T>(participant_, topic, reader_tag_);
       waitset_.Attach(r.condition(), 1);
       return r;
     }
-    return MakeReader<T>(participant_, topic, ReaderTag(role_, run_id_), &listener_);
+    return MakeReader<T>(participant_, topic, reader_tag_, &listener_);
   }
   // Declares that `w`, a writer of `topic`, must have matched the reader of
   // every role of the stack that subscribes to `topic` before this service is
@@ -203,6 +208,22 @@ class Service {
   // Throws SampleError unless `run_id` is this service's run.
   void CheckRunId(const char* run_id) const { CheckRun(run_id, run_id_); }
   void CountReceived(std::uint64_t n = 1) { received_ += n; }
+  // True if `m` repeats a sample already taken (a predictor replica's copy
+  // or an instance's own echo, docs/distribution.md): the caller drops it.
+  // Throws SampleError if it contradicts the one taken.
+  template <class T>
+  bool RepeatsTaken(CopyFilter& taken, const T& m) {
+    switch (taken.Check(KeyOf(m), Digest(m))) {
+      case CopyFilter::Seen::kNew:
+        return false;
+      case CopyFilter::Seen::kCopy:
+        return true;
+      case CopyFilter::Seen::kDiffers:
+        break;
+    }
+    throw SampleError("contradicts the sample of step " + std::to_string(m.step) +
+                      " already taken from another predictor instance");
+  }
   void CountPublished(std::uint64_t n = 1) { published_ += n; }
   void set_step(std::uint64_t step) { step_ = step; }
   void set_progress_age(std::uint64_t age) { progress_age_ = age; }
@@ -225,6 +246,7 @@ class Service {
   Role role_;
   std::vector<Role> stack_;
   std::string name_;
+  std::string reader_tag_;  // ReaderTag of this instance's readers
   std::string run_id_;
   Participant participant_;    // first member: deleted last
   WaitSet waitset_;            // Run()'s timed wait, woken by wake_guard_

@@ -24,11 +24,11 @@ const std::array<TopicInfo, kTopicCount>& TopicTable() {
       {TopicId::kPredictionError,
        "iac/prediction_error",
        "iac_msgs::PredictionError",
-       {kAssessor, kRecorder}},
+       {kPredictor, kAssessor, kRecorder}},
       {TopicId::kRegionSplit,
        "iac/region_split",
        "iac_msgs::RegionSplit",
-       {kAssessor, kSelector, kRecorder}},
+       {kPredictor, kAssessor, kSelector, kRecorder}},
       {TopicId::kRegionStats, "iac/region_stats", "iac_msgs::RegionStats", {kSelector, kRecorder}},
       {TopicId::kLearningProgress,
        "iac/learning_progress",
@@ -38,6 +38,10 @@ const std::array<TopicInfo, kTopicCount>& TopicTable() {
        "iac/service_status",
        "iac_msgs::ServiceStatus",
        {kWorldBridge, kSelector, kRecorder}},
+      {TopicId::kRegionHandover,
+       "iac/region_handover",
+       "iac_msgs::RegionHandover",
+       {kPredictor, kRecorder}},
   }};
   return table;
 }
@@ -62,6 +66,7 @@ Qos TopicQos(TopicId id) {
     case TopicId::kMotorCommand:
     case TopicId::kTransition:
     case TopicId::kPredictionError:
+    case TopicId::kRegionHandover:
       return StreamQos();
   }
   throw std::out_of_range("unknown topic id");

@@ -34,8 +34,9 @@ enum class TopicId {
   kRegionStats,
   kLearningProgress,
   kServiceStatus,
+  kRegionHandover,
 };
-inline constexpr std::size_t kTopicCount = 9;
+inline constexpr std::size_t kTopicCount = 10;
 
 // One row of the topic table.
 struct TopicInfo {
@@ -72,6 +73,7 @@ IAC_DDS_TOPIC(iac_msgs_RegionSplit, TopicId::kRegionSplit)
 IAC_DDS_TOPIC(iac_msgs_RegionStats, TopicId::kRegionStats)
 IAC_DDS_TOPIC(iac_msgs_LearningProgress, TopicId::kLearningProgress)
 IAC_DDS_TOPIC(iac_msgs_ServiceStatus, TopicId::kServiceStatus)
+IAC_DDS_TOPIC(iac_msgs_RegionHandover, TopicId::kRegionHandover)
 #undef IAC_DDS_TOPIC
 
 // Creates the topic of type T with its table name and QoS.

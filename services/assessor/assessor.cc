@@ -48,6 +48,7 @@ void Assessor::TakeSplits() {
     try {
       dds::CheckRun(m.run_id, run_id_);
       const SplitEvent s = dds::ToSplitEvent(m);
+      if (RepeatsTaken(split_copies_, m)) return;
       if (split_regions_.count(s.parent)) {
         throw dds::SampleError("region " + std::to_string(s.parent) + " is already split");
       }
@@ -70,6 +71,7 @@ void Assessor::TakeErrors() {
       dds::CheckRun(m.run_id, run_id_);
       dds::CheckFinite(m.error, "error");
       if (m.error < 0) throw dds::SampleError("negative error");
+      if (RepeatsTaken(error_copies_, m)) return;
       if (m.step < next_step_)
         throw dds::SampleError("stale: the assessor is at step " + std::to_string(next_step_));
       if (split_regions_.count(m.region)) {

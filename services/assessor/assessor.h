@@ -65,6 +65,7 @@ class Assessor final : public dds::Service {
   dds::Writer<iac_msgs_LearningProgress> progress_writer_;
 
   ProgressAssessor assessor_;
+  dds::CopyFilter error_copies_, split_copies_;           // replicas' copies (docs/distribution.md)
   std::set<RegionId> split_regions_;                      // regions that are no longer leaves
   std::map<std::uint64_t, std::vector<Pending>> errors_;  // by step
   std::multimap<RegionId, SplitEvent> splits_;            // received, not yet applied, by parent

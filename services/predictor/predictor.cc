@@ -2,14 +2,17 @@
 
 #include <spdlog/spdlog.h>
 
+#include "common/config/config.h"
 #include "common/dds/convert.h"
+#include "common/dds/shard_wire.h"
 
 namespace iac::svc {
 
 using dds::TopicId;
 
-Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config)
+Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout)
     : Service(dds::Role::kPredictor, opts, config),
+      layout_(layout),
       spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
       spec_reader_(AddReader(spec_topic_)),
       transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
@@ -19,10 +22,24 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config)
       split_topic_(dds::MakeTopic<iac_msgs_RegionSplit>(participant_)),
       split_writer_(dds::MakeWriter(participant_, split_topic_)),
       stats_topic_(dds::MakeTopic<iac_msgs_RegionStats>(participant_)),
-      stats_writer_(dds::MakeWriter(participant_, stats_topic_)) {
+      stats_writer_(dds::MakeWriter(participant_, stats_topic_)),
+      handover_topic_(dds::MakeTopic<iac_msgs_RegionHandover>(participant_)),
+      handover_writer_(dds::MakeWriter(participant_, handover_topic_)) {
+  if (const auto e = Invalid(layout)) throw ConfigError(e->field, e->reason);
+  if (layout.count != opts.predictors) {
+    throw ConfigError("shard", "a layout of " + std::to_string(layout.count) +
+                                   " instances in a run of --predictors " +
+                                   std::to_string(opts.predictors));
+  }
+  if (sharded()) {
+    peer_errors_.emplace(AddReader(error_topic_));
+    peer_splits_.emplace(AddReader(split_topic_));
+    peer_handovers_.emplace(AddReader(handover_topic_));
+  }
   RequireReaders(error_writer_, TopicId::kPredictionError);
   RequireReaders(split_writer_, TopicId::kRegionSplit);
   RequireReaders(stats_writer_, TopicId::kRegionStats);
+  if (sharded()) RequireReaders(handover_writer_, TopicId::kRegionHandover);  // else never written
   // --batch-ms (free-running): many results a packet.
   Defer(split_writer_);
   Defer(error_writer_);
@@ -31,58 +48,96 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config)
 
 void Predictor::Poll() {
   TakeSpec();
+  if (!shard_) return;  // the peers' samples wait in their readers
   TakeTransitions();
+  TakePeers();
+  shard_->Advance([&](const ShardOutput& out) { Publish(out); });
+  set_step(shard_->next_step());
+  if (steps_ != 0 && shard_->next_step() == steps_ && state() != dds::State::kDone)
+    SetState(dds::State::kDone);
 }
 
 std::optional<dds::Awaited> Predictor::Awaiting() const {
-  if (!learner_ || (steps_ != 0 && next_step_ >= steps_)) return std::nullopt;
+  if (!shard_ || (steps_ != 0 && shard_->next_step() >= steps_)) return std::nullopt;
+  if (const auto b = shard_->Blocker()) return dds::Awaited{dds::Role::kPredictor, *b};
   return dds::Awaited{dds::Role::kWorldBridge,
-                      "the transition of step " + std::to_string(next_step_)};
+                      "the transition of step " + std::to_string(shard_->next_step())};
 }
 
 void Predictor::TakeSpec() {
   TakeWorldSpec(spec_reader_, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
     // The config's parameters with the world's dimensions; a parameter that
     // does not fit the spec is a bad config, not a bad sample.
-    learner_ = std::make_unique<Learner>(spec, config_.expert, config_.regions, config_.progress);
+    shard_ =
+        std::make_unique<Shard>(spec, config_.expert, config_.regions, config_.progress, layout_);
     spec_ = std::move(spec);
     steps_ = steps;
-    spdlog::info("world spec '{}': SM has {} dimensions; learning {} steps", spec_->name,
-                 spec_->sm_dim(), steps_);
+    spdlog::info(
+        "world spec '{}': SM has {} dimensions; learning {} steps as instance {} of {} ({} "
+        "replica(s) a region)",
+        spec_->name, spec_->sm_dim(), steps_, layout_.index, layout_.count, layout_.replicas);
   });
 }
 
-void Predictor::TakeTransitions() {
-  transition_reader_.TakeAll([&](const iac_msgs_Transition& m, const dds_sample_info_t&) {
+template <class T, class Fn>
+void Predictor::Take(dds::Reader<T>& reader, TopicId topic, Fn fn) {
+  reader.TakeAll([&](const T& m, const dds_sample_info_t&) {
     CountReceived();
     try {
       dds::CheckRun(m.run_id, run_id_);
-      if (!learner_) throw dds::SampleError("no world spec yet");
-      if (m.step != next_step_) {
-        throw dds::SampleError("transition of step " + std::to_string(m.step) +
-                               ", the learner expects step " + std::to_string(next_step_));
-      }
-      dds::CheckTransition(m, *spec_);
-      Learn(m);
-    } catch (const std::invalid_argument& e) {  // SampleError, or Learn's own refusal
-      Refuse(TopicId::kTransition, m.step, e.what());
+      fn(m);
+    } catch (const std::invalid_argument& e) {  // SampleError, or the shard's own refusal
+      Refuse(topic, m.step, e.what());
     }
   });
 }
 
-void Predictor::Learn(const iac_msgs_Transition& m) {
-  const LearnResult r = learner_->Learn(dds::Values(m.sm), dds::Values(m.s_next), m.step);
+void Predictor::TakeTransitions() {
+  Take(transition_reader_, TopicId::kTransition, [&](const iac_msgs_Transition& m) {
+    dds::CheckTransition(m, *spec_);
+    shard_->AddTransition(m.step, dds::Values(m.sm), dds::Values(m.s_next));
+  });
+}
+
+void Predictor::TakePeers() {
+  if (!sharded()) return;
+  auto checked = [&](auto& reader, TopicId topic, auto fn) { Take(reader, topic, fn); };
+  // Splits before errors: an error that says "split" is known with its split.
+  checked(*peer_splits_, TopicId::kRegionSplit, [&](const iac_msgs_RegionSplit& m) {
+    const SplitEvent s = dds::ToSplitEvent(m);
+    dds::CheckSplitFits(s, *spec_);
+    shard_->AddSplit(s, dds::LeftOwners(m), dds::RightOwners(m));
+  });
+  checked(*peer_handovers_, TopicId::kRegionHandover, [&](const iac_msgs_RegionHandover& m) {
+    shard_->AddHandover(dds::ToHandover(m, *spec_));
+  });
+  checked(*peer_errors_, TopicId::kPredictionError, [&](const iac_msgs_PredictionError& m) {
+    shard_->AddOutcome(m.step, m.region, m.caused_split);
+  });
+}
+
+void Predictor::Publish(const ShardOutput& out) {
+  const LearnResult& r = out.result;
+  const std::uint64_t step = out.outcome.step;
   if (state() == dds::State::kReady) SetState(dds::State::kRunning);
   // The split first, so that the assessor, which needs it to apply the error
   // that caused it, rarely has to wait.
   if (r.split) {
-    const iac_msgs_RegionSplit s = dds::ToSample(*r.split, run_id_);
+    iac_msgs_RegionSplit s = dds::ToSample(*r.split, run_id_);
+    if (sharded()) {
+      s.left_owners = dds::U32Seq(out.left_owners);
+      s.right_owners = dds::U32Seq(out.right_owners);
+    }
     split_writer_.Write(s);
+    CountPublished();
+  }
+  for (const Handover& h : out.handovers) {
+    handover_writer_.Write(dds::HandoverSample(h, run_id_).sample);
     CountPublished();
   }
   iac_msgs_PredictionError e{};
   e.run_id = dds::Str(run_id_);
-  e.step = m.step;
+  e.step = step;
   e.region = r.region;
   e.error = r.error;
   e.progress = r.progress;
@@ -91,24 +146,17 @@ void Predictor::Learn(const iac_msgs_Transition& m) {
   error_writer_.Write(e);
   CountPublished();
   const std::uint32_t samples = r.split ? 3 : 1;
-  PublishStats(r.region, m.step, samples);
-  if (r.split) {
-    PublishStats(r.split->left, m.step, samples);
-    PublishStats(r.split->right, m.step, samples);
-  }
-  ++next_step_;
-  set_step(next_step_);
-  if (steps_ != 0 && next_step_ == steps_) SetState(dds::State::kDone);
+  for (std::size_t i = 0; i < out.outcome.updates.size(); ++i) PublishStats(out, i, samples);
 }
 
-void Predictor::PublishStats(RegionId id, std::uint64_t step, std::uint32_t step_samples) {
-  const RegionValue& v = learner_->table().at(id);
+void Predictor::PublishStats(const ShardOutput& out, std::size_t i, std::uint32_t step_samples) {
+  const RegionUpdate& u = out.outcome.updates[i];
   iac_msgs_RegionStats s{};
-  s.region = id;
+  s.region = u.value.region;
   s.run_id = dds::Str(run_id_);
-  s.step = step;
-  s.exemplars = learner_->exemplars(id).size();
-  s.mean_outcome = dds::FloatSeq(v.mean_outcome);
+  s.step = out.outcome.step;
+  s.exemplars = out.exemplars[i];
+  s.mean_outcome = dds::FloatSeq(u.mean_outcome);
   s.step_samples = step_samples;
   stats_writer_.Write(s);
   CountPublished();

@@ -1,8 +1,11 @@
-// The predictor-and-region service (docs/architecture.md): wraps iac::Learner. For each
-// Transition (SM(t), S(t+1)) it measures the error of the region's expert,
-// learns the exemplar, and publishes the PredictionError, the RegionSplit if
-// criterion C1 split the region, and the RegionStats of the regions it
-// changed. Region ids are the learner's, global to the run.
+// The predictor-and-region service (docs/architecture.md): wraps iac::Shard,
+// one Learner's share of the regions (all of them with one instance; see
+// docs/distribution.md for N instances with R replicas). For each Transition
+// (SM(t), S(t+1)) in a region it keeps, it measures the error of the region's
+// expert, learns the exemplar, and publishes the RegionSplit if criterion C1
+// split the region, the RegionHandover of a child that goes to other
+// instances, the PredictionError, and the RegionStats of the regions it
+// changed. Region ids are global to the run.
 #pragma once
 
 #include <cstdint>
@@ -11,29 +14,37 @@
 #include <vector>
 
 #include "common/dds/service.h"
-#include "common/iac/learner.h"
+#include "common/iac/shard.h"
 
 namespace iac::svc {
 
 class Predictor final : public dds::Service {
  public:
-  Predictor(const dds::ServiceOptions& opts, const Experiment& config);
+  // Throws ConfigError for a layout that does not fit --predictors.
+  Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout);
 
   // The learner, once the world spec is known (null before).
-  const Learner* learner() const { return learner_.get(); }
+  const Learner* learner() const { return shard_ ? &shard_->learner() : nullptr; }
 
  protected:
   void Poll() override;
   // What the run waits for from a peer now (docs/architecture.md, "No silent hang").
   std::optional<dds::Awaited> Awaiting() const override;
-  bool Prepared() const override { return learner_ != nullptr; }
+  bool Prepared() const override { return shard_ != nullptr; }
 
  private:
+  // Takes every sample of `reader`, refusing (with its reason) one of
+  // another run or one that `fn` throws std::invalid_argument for.
+  template <class T, class Fn>
+  void Take(dds::Reader<T>& reader, dds::TopicId topic, Fn fn);
   void TakeSpec();
   void TakeTransitions();
-  void Learn(const iac_msgs_Transition& m);
-  void PublishStats(RegionId id, std::uint64_t step, std::uint32_t step_samples);
+  void TakePeers();
+  void Publish(const ShardOutput& out);
+  void PublishStats(const ShardOutput& out, std::size_t i, std::uint32_t step_samples);
+  bool sharded() const { return layout_.count > 1; }
 
+  ShardLayout layout_;
   dds::Topic<iac_msgs_WorldSpec> spec_topic_;
   dds::Reader<iac_msgs_WorldSpec> spec_reader_;
   dds::Topic<iac_msgs_Transition> transition_topic_;
@@ -44,11 +55,16 @@ class Predictor final : public dds::Service {
   dds::Writer<iac_msgs_RegionSplit> split_writer_;
   dds::Topic<iac_msgs_RegionStats> stats_topic_;
   dds::Writer<iac_msgs_RegionStats> stats_writer_;
+  dds::Topic<iac_msgs_RegionHandover> handover_topic_;
+  dds::Writer<iac_msgs_RegionHandover> handover_writer_;
+  // The other instances' messages (only with more than one instance).
+  std::optional<dds::Reader<iac_msgs_PredictionError>> peer_errors_;
+  std::optional<dds::Reader<iac_msgs_RegionSplit>> peer_splits_;
+  std::optional<dds::Reader<iac_msgs_RegionHandover>> peer_handovers_;
 
   std::optional<WorldSpec> spec_;
-  std::unique_ptr<Learner> learner_;
-  std::uint64_t steps_ = 0;      // steps the world will make (0: unbounded)
-  std::uint64_t next_step_ = 0;  // the step of the next transition to learn
+  std::unique_ptr<Shard> shard_;
+  std::uint64_t steps_ = 0;  // steps the world will make (0: unbounded)
 };
 
 }  // namespace iac::svc

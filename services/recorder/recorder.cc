@@ -15,6 +15,8 @@
 namespace iac::svc {
 
 namespace {
+// How long a service may send no status before it counts as gone.
+constexpr auto kGone = std::chrono::seconds(2);
 // How long the topics must be quiet, once the stack is done, before the
 // recorder is done too (the last samples may trail the last status).
 constexpr auto kQuiet = std::chrono::milliseconds(300);
@@ -44,6 +46,12 @@ bool Matches(const std::vector<std::string>& patterns, const std::string& name) 
 enum class SeqRule { kNone, kStep, kHeartbeat, kStepGroups, kDdsperf };
 
 namespace {
+// True for the topics the predictor writes.
+bool Predictors(dds::TopicId id) {
+  return id == dds::TopicId::kPredictionError || id == dds::TopicId::kRegionStats ||
+         id == dds::TopicId::kRegionSplit || id == dds::TopicId::kRegionHandover;
+}
+
 SeqRule SeqRuleOf(dds::TopicId id) {
   switch (id) {
     case dds::TopicId::kSensorState:
@@ -103,7 +111,7 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
     : Service(dds::Role::kRecorder, opts, config), ro_(ro) {
   jsonl_ = std::filesystem::path(ro_.out).extension() == ".jsonl";
   ValidateRecorderOptions(ro_);
-  for (auto& t : TopicsOfTheRun(ro_.ddsperf)) Subscribe(std::move(t));
+  for (auto& t : TopicsOfTheRun(ro_.ddsperf, opts_.predictors > 1)) Subscribe(std::move(t));
   if (std::none_of(topics_.begin(), topics_.end(), [](const auto& t) { return t->record; })) {
     throw ConfigError("--include/--exclude", "no topic left to record");
   }
@@ -125,7 +133,7 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
   writer_thread_ = std::thread([this] { WriterLoop(); });
 }
 
-std::vector<std::unique_ptr<Recorder::Topic>> Recorder::TopicsOfTheRun(bool ddsperf) {
+std::vector<std::unique_ptr<Recorder::Topic>> Recorder::TopicsOfTheRun(bool ddsperf, bool sharded) {
   std::vector<std::unique_ptr<Topic>> all;
   for (const dds::RawTopic& rt : dds::StackRawTopics()) {
     auto t = std::make_unique<Topic>();
@@ -133,6 +141,11 @@ std::vector<std::unique_ptr<Recorder::Topic>> Recorder::TopicsOfTheRun(bool ddsp
     t->idl = dds::StackIdl();
     t->qos = dds::TopicQos(*rt.id);
     t->rule = SeqRuleOf(*rt.id);
+    // N predictor instances each publish their regions' steps only, so no
+    // writer follows the step sequence (docs/distribution.md).
+    if (sharded && Predictors(*rt.id)) {
+      t->rule = SeqRule::kNone;
+    }
     all.push_back(std::move(t));
   }
   if (ddsperf) {
@@ -191,15 +204,21 @@ RecorderCounts Recorder::counts() const {
 }
 
 bool Recorder::StackDone() const {
+  // A role is done once an instance of it is done and every other one is
+  // done too or gone (a predictor replica that died, docs/distribution.md).
+  const auto now = std::chrono::steady_clock::now();
   for (const dds::Role role : stack()) {
     if (role == dds::Role::kRecorder) continue;
-    bool seen = false;
-    for (const auto& [name, rs] : services_) {
-      if (rs.first != role) continue;
-      seen = true;
-      if (rs.second != dds::State::kDone) return false;
+    bool done = false;
+    for (const auto& [name, h] : services_) {
+      if (h.role != role) continue;
+      if (h.state == dds::State::kDone) {
+        done = true;
+      } else if (now - h.at < kGone) {
+        return false;
+      }
     }
-    if (!seen) return false;
+    if (!done) return false;
   }
   return true;
 }
@@ -271,7 +290,8 @@ void Recorder::NoteServiceStatus(const Topic& t, std::span<const std::uint8_t> b
     dds::DecodedSample s(t.raw.desc, bytes);
     const auto& m = s.as<iac_msgs_ServiceStatus>();
     if (dds::View(m.run_id) == run_id_) {
-      services_[std::string(dds::View(m.service))] = {dds::RoleOf(m), dds::StateOf(m)};
+      services_[std::string(dds::View(m.service))] = {dds::RoleOf(m), dds::StateOf(m),
+                                                      std::chrono::steady_clock::now()};
     }
   } catch (const dds::CdrError& e) {
     spdlog::warn("an undecodable ServiceStatus: {}", e.what());

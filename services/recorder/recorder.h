@@ -95,7 +95,7 @@ class Recorder final : public dds::Service {
   };
 
   // The topics a recorder can read: the stack's, and ddsperf's if asked.
-  static std::vector<std::unique_ptr<Topic>> TopicsOfTheRun(bool ddsperf);
+  static std::vector<std::unique_ptr<Topic>> TopicsOfTheRun(bool ddsperf, bool sharded);
   // Keeps the topic if --include/--exclude record it (ServiceStatus is kept
   // anyway) and creates its reader on the waitset.
   void Subscribe(std::unique_ptr<Topic> t);
@@ -148,7 +148,12 @@ class Recorder final : public dds::Service {
   std::vector<std::unique_ptr<Topic>> topics_;
   std::map<dds_instance_handle_t, std::uint32_t> writer_ids_;  // receive thread
   std::uint32_t next_writer_ = 0;
-  std::map<std::string, std::pair<dds::Role, dds::State>> services_;  // name -> (role, state)
+  struct Heard {
+    dds::Role role;
+    dds::State state;
+    std::chrono::steady_clock::time_point at;  // its last status
+  };
+  std::map<std::string, Heard> services_;  // by instance name
   std::chrono::steady_clock::time_point last_sample_;
   std::uint64_t sensor_states_ = 0;  // data samples (all but ServiceStatus)
   std::uint64_t received_ = 0;

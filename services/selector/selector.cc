@@ -117,9 +117,12 @@ void Selector::TakeSplits() {
   Intake(
       split_in_, TopicId::kRegionSplit,
       [&](const iac_msgs_RegionSplit& m) {
-        start_.history().splits.push_back(dds::ToSplitEvent(m));
+        if (!RepeatsTaken(split_copies_, m))
+          start_.history().splits.push_back(dds::ToSplitEvent(m));
       },
-      [&](const iac_msgs_RegionSplit& m) { OnSplit(dds::ToSplitEvent(m)); });
+      [&](const iac_msgs_RegionSplit& m) {
+        if (!RepeatsTaken(split_copies_, m)) OnSplit(dds::ToSplitEvent(m));
+      });
 }
 
 void Selector::OnSplit(const SplitEvent& s) {
@@ -142,9 +145,12 @@ void Selector::TakeStats() {
   Intake(
       stats_in_, TopicId::kRegionStats,
       [&](const iac_msgs_RegionStats& m) {
-        start_.history().AddStats(m.region, dds::ToStatsRecord(m));
+        if (!RepeatsTaken(stats_copies_, m))
+          start_.history().AddStats(m.region, dds::ToStatsRecord(m));
       },
-      [&](const iac_msgs_RegionStats& m) { OnStats(m.region, dds::ToStatsRecord(m)); });
+      [&](const iac_msgs_RegionStats& m) {
+        if (!RepeatsTaken(stats_copies_, m)) OnStats(m.region, dds::ToStatsRecord(m));
+      });
 }
 
 void Selector::OnStats(RegionId region, StatsRecord r) {

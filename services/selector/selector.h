@@ -81,6 +81,8 @@ class Selector final : public dds::Service {
   Input<iac_msgs_RegionSplit> split_in_;
   Input<iac_msgs_LearningProgress> progress_in_;
   Input<iac_msgs_RegionStats> stats_in_;
+  dds::CopyFilter split_copies_,
+      stats_copies_;  // predictor replicas' copies (docs/distribution.md)
   dds::Topic<iac_msgs_MotorCommand> command_topic_;
   dds::Writer<iac_msgs_MotorCommand> command_writer_;
   dds::Reader<iac_msgs_ServiceStatus> status_reader_;

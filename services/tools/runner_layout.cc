@@ -36,7 +36,9 @@ void RecordedRun::OnPredictionError(const iac_msgs_PredictionError& m) {
 }
 
 void RecordedRun::OnRegionSplit(const iac_msgs_RegionSplit& m) {
-  splits_.push_back(dds::ToSplitEvent(m));
+  // With predictor replicas every owner publishes the split (docs/distribution.md).
+  const SplitEvent s = dds::ToSplitEvent(m);
+  if (split_parents_.insert(s.parent).second) splits_.push_back(s);
 }
 
 RecordedRun::Written RecordedRun::WriteTo(TraceSink& sink, const World* labeller) const {

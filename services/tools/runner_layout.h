@@ -7,6 +7,7 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,7 @@ class RecordedRun {
   std::string world_name_;
   std::map<std::uint64_t, Step> steps_;
   std::vector<SplitEvent> splits_;
+  std::set<RegionId> split_parents_;  // a split per parent (replicas publish copies)
 };
 
 // The world that labels a recording's steps: the one `config` (the

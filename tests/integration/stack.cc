@@ -11,6 +11,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <functional>
+#include <set>
 #include <sstream>
 #include <thread>
 
@@ -169,6 +170,11 @@ Stack::~Stack() {
 }
 
 void Stack::Start(const std::string& role, const std::vector<std::string>& extra) {
+  StartAs(role, role, extra);
+}
+
+void Stack::StartAs(const std::string& name, const std::string& role,
+                    const std::vector<std::string>& extra) {
   std::vector<std::string> args = {
       "--config",     (dir_ / "config.json").string(),
       "--domain",     std::to_string(domain_),
@@ -180,7 +186,7 @@ void Stack::Start(const std::string& role, const std::vector<std::string>& extra
     args.push_back(recording().string());
   }
   args.insert(args.end(), extra.begin(), extra.end());
-  children_[role] = std::make_unique<ChildProcess>(ServiceExe(role), args, dir_ / (role + ".log"));
+  children_[name] = std::make_unique<ChildProcess>(ServiceExe(role), args, dir_ / (name + ".log"));
 }
 
 void Stack::StartAll(double linger, const std::map<std::string, std::vector<std::string>>& extra) {
@@ -294,8 +300,16 @@ void ExpectSameRun(const Recording& rec, const CapturedRun& ref) {
   const std::size_t n = ref.steps.size();
   const auto commands = rec.Samples("iac/motor_command");
   const auto transitions = rec.Samples("iac/transition");
-  const auto errors = rec.Samples("iac/prediction_error");
-  auto splits = rec.Samples("iac/region_split");
+  // With predictor shards errors come in any step order, and with replicas
+  // each owner's copy (docs/distribution.md): the first of each step counts.
+  std::map<std::uint64_t, nlohmann::json> errors;
+  for (const auto& e : rec.Samples("iac/prediction_error"))
+    errors.emplace(e.at("step").get<std::uint64_t>(), e);
+  std::vector<nlohmann::json> splits;
+  std::set<std::uint64_t> parents;
+  for (const auto& s : rec.Samples("iac/region_split")) {
+    if (parents.insert(s.at("region").get<std::uint64_t>()).second) splits.push_back(s);
+  }
   // A keyed topic: a reader may hand out several instances in any order.
   std::stable_sort(splits.begin(), splits.end(), [](const auto& a, const auto& b) {
     return a.at("step").template get<std::uint64_t>() < b.at("step").template get<std::uint64_t>();
@@ -316,7 +330,7 @@ void ExpectSameRun(const Recording& rec, const CapturedRun& ref) {
     const CapturedStep& s = ref.steps[t];
     const auto& c = commands[t];
     const auto& tr = transitions[t];
-    const auto& e = errors[t];
+    const auto& e = errors.at(t);
     const auto& p = progress.at(t);
     std::vector<float> sm = s.m;
     sm.insert(sm.end(), s.s.begin(), s.s.end());

@@ -75,6 +75,9 @@ class Stack {
 
   // Starts the service of `role` with extra arguments.
   void Start(const std::string& role, const std::vector<std::string>& extra = {});
+  // Starts a service of `role` under the name `name` (predictor-2, ...).
+  void StartAs(const std::string& name, const std::string& role,
+               const std::vector<std::string>& extra = {});
   // Starts all five (recorder first, world bridge last), each with
   // --linger `linger` seconds unless `extra` gives its own.
   void StartAll(double linger, const std::map<std::string, std::vector<std::string>>& extra = {});

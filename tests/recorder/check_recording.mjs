@@ -45,7 +45,7 @@ const readable = {
   read: async (offset, length) => bytes.subarray(Number(offset), Number(offset + length)),
 };
 const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
-check(reader.schemasById.size === 9, `${reader.schemasById.size} schemas, want 9`);
+check(reader.schemasById.size === 10, `${reader.schemasById.size} schemas, want 10 (one per stack topic)`);
 for (const s of reader.schemasById.values()) {
   check(s.encoding === "omgidl", `schema ${s.name}: encoding ${s.encoding}`);
   check(Buffer.from(s.data).toString("utf8") === idl, `schema ${s.name}: data is not idl/iac.idl`);
