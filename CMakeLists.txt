@@ -13,6 +13,9 @@ endif()
 option(IAC_WERROR "Treat warnings as errors" ON)
 set(IAC_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 option(IAC_BENCHMARKS "Build the Google Benchmark programs" ON)
+# libFuzzer targets (clang only; docs/fuzzing.md): code built for coverage
+# with -fsanitize=fuzzer-no-link, the tests/fuzz targets linked with libFuzzer.
+option(IAC_FUZZ "Build the tests/fuzz targets as libFuzzer executables (clang)" OFF)
 
 find_package(Threads REQUIRED)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -31,6 +34,12 @@ if(IAC_SANITIZE)
   add_compile_options(-fsanitize=${IAC_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${IAC_SANITIZE})
+endif()
+if(IAC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "IAC_FUZZ needs clang (deploy/fuzz uses clang++-14)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 if(CMAKE_BUILD_TYPE MATCHES "Rel")
   add_compile_options(-O2 -march=x86-64-v2)

@@ -1,0 +1,31 @@
+# Fuzz targets (docs/fuzzing.md): one libFuzzer target per parser, each
+# defining LLVMFuzzerTestOneInput.
+#   IAC_FUZZ=ON (clang-14, deploy/fuzz): each is a libFuzzer executable.
+#   Otherwise: each links the replay driver and ctest replays its seed corpus
+#   (corpus/<target>/) and every crash found so far (crashes/<target>/).
+set(IAC_FUZZ_TARGETS fuzz_mcap fuzz_config fuzz_samples)
+set(fuzz_mcap_SOURCES mcap_fuzz.cc)
+set(fuzz_mcap_LIBS iac_mcap)
+set(fuzz_config_SOURCES config_fuzz.cc)
+set(fuzz_config_LIBS iac_config)
+set(fuzz_samples_SOURCES samples_fuzz.cc)
+set(fuzz_samples_LIBS iac_dds_raw iac_worlds)
+
+foreach(t ${IAC_FUZZ_TARGETS})
+  if(IAC_FUZZ)
+    add_executable(${t} ${${t}_SOURCES})
+    target_link_options(${t} PRIVATE -fsanitize=fuzzer)
+  else()
+    add_executable(${t} ${${t}_SOURCES} replay_main.cc)
+    add_test(NAME ${t}_replay
+             COMMAND ${t} ${CMAKE_CURRENT_SOURCE_DIR}/corpus/${t} ${CMAKE_CURRENT_SOURCE_DIR}/crashes/${t})
+    set_tests_properties(${t}_replay PROPERTIES TIMEOUT 120 LABELS fuzz)
+  endif()
+  target_link_libraries(${t} PRIVATE ${${t}_LIBS} iac_warnings)
+endforeach()
+
+# The generator of the corpus's samples and recordings (deploy/fuzz --seeds).
+if(NOT IAC_FUZZ)
+  add_executable(fuzz_seeds make_seeds.cc)
+  target_link_libraries(fuzz_seeds PRIVATE iac_dds_raw iac_mcap iac_worlds iac_warnings)
+endif()
