@@ -123,6 +123,163 @@ std::uint64_t RawReader::LostOrRejected() const {
          static_cast<std::uint64_t>(rejected.total_count);
 }
 
+namespace {
+
+// The words of the member op `insn` in a type's ops, or 0 for a layout the
+// walk below does not know (arrays, unions, external types, bounded
+// sequences, sequences of enums or booleans).
+std::uint32_t AdrLength(std::uint32_t insn) {
+  switch (DDS_OP_TYPE(insn)) {
+    case DDS_OP_VAL_1BY:
+    case DDS_OP_VAL_2BY:
+    case DDS_OP_VAL_4BY:
+    case DDS_OP_VAL_8BY:
+    case DDS_OP_VAL_BLN:
+    case DDS_OP_VAL_STR:
+      return 2;
+    case DDS_OP_VAL_ENU:
+      return 3;
+    case DDS_OP_VAL_SEQ:
+      switch (DDS_OP_SUBTYPE(insn)) {
+        case DDS_OP_VAL_1BY:
+        case DDS_OP_VAL_2BY:
+        case DDS_OP_VAL_4BY:
+        case DDS_OP_VAL_8BY:
+        case DDS_OP_VAL_STR:
+          return 2;
+        case DDS_OP_VAL_STU:
+          return 4;
+        default:
+          return 0;
+      }
+    default:
+      return 0;
+  }
+}
+
+// A walk of normalized CDR the way dds_stream_read walks it (the same
+// alignments, DHEADERs, and skips to the end of an appendable struct), with
+// every read checked against the bytes: Cyclone's normalize accepts streams
+// that dds_stream_read then reads out of bounds (a member that runs past its
+// struct's DHEADER, an XCDR2 sequence of 8-byte values counted at 4 bytes an
+// element), and it lets any byte through as a boolean. Throws CdrError naming
+// the type and the offset.
+class CdrWalk {
+ public:
+  CdrWalk(const dds_topic_descriptor_t* desc, const char* data, std::uint32_t size, bool xcdr2)
+      : type_(desc->m_typename), data_(data), size_(size), xcdr2_(xcdr2) {}
+
+  // A struct's ops, to its RTS.
+  void Struct(const std::uint32_t* ops) {
+    if (DDS_OP(*ops) != DDS_OP_DLC) return Members(ops + 0, false, 0, 0);
+    const std::uint32_t sz = U32();
+    const std::uint64_t offs = pos_;
+    Members(ops + 1, true, offs, sz);
+    if (sz > pos_ - offs) pos_ = offs + sz;  // members of a newer version, skipped
+  }
+
+ private:
+  [[noreturn]] void Fail(const std::string& what) const {
+    throw CdrError(std::string(type_) + ": " + what + " at offset " + std::to_string(pos_) +
+                   " of " + std::to_string(size_) + " bytes of CDR");
+  }
+  void Take(std::uint64_t align, std::uint64_t n) {
+    if (xcdr2_ && align > 4) align = 4;
+    pos_ = (pos_ + align - 1) / align * align;
+    if (pos_ > size_ || n > size_ - pos_) Fail("a value runs past the end");
+    pos_ += n;
+  }
+  std::uint32_t U32() {
+    Take(4, 4);
+    std::uint32_t v;
+    std::memcpy(&v, data_ + pos_ - 4, 4);
+    return v;
+  }
+  void String() {
+    const std::uint32_t n = U32();
+    if (n == 0) Fail("a string without its terminating NUL");
+    Take(1, n);
+    if (data_[pos_ - 1] != 0) Fail("a string without its terminating NUL");
+  }
+  // The members from `ops` to the RTS; in an appendable struct (DHEADER
+  // `sz` at `offs`) those past the DHEADER are absent.
+  void Members(const std::uint32_t* ops, bool delimited, std::uint64_t offs, std::uint32_t sz) {
+    for (; *ops != DDS_OP_RTS; ops += AdrLength(*ops)) {
+      if (DDS_OP(*ops) != DDS_OP_ADR || AdrLength(*ops) == 0) Fail("a member layout not supported");
+      if (!delimited || pos_ - offs < sz) Member(ops);
+    }
+  }
+  void Member(const std::uint32_t* ops);
+  void Sequence(const std::uint32_t* ops);
+
+  const char* type_;
+  const char* data_;
+  std::uint32_t size_;
+  bool xcdr2_;
+  std::uint64_t pos_ = 0;
+};
+
+void CdrWalk::Member(const std::uint32_t* ops) {
+  switch (DDS_OP_TYPE(*ops)) {
+    case DDS_OP_VAL_1BY:
+      return Take(1, 1);
+    case DDS_OP_VAL_2BY:
+      return Take(2, 2);
+    case DDS_OP_VAL_4BY:
+      return Take(4, 4);
+    case DDS_OP_VAL_8BY:
+      return Take(8, 8);
+    case DDS_OP_VAL_BLN:
+      Take(1, 1);
+      if (static_cast<unsigned char>(data_[pos_ - 1]) > 1) Fail("a boolean other than 0 or 1");
+      return;
+    case DDS_OP_VAL_ENU: {
+      const std::uint32_t n = DDS_OP_FLAGS_SZ(*ops);
+      Take(n, n);
+      std::uint32_t v = 0;
+      if (n == 4) std::memcpy(&v, data_ + pos_ - 4, 4);
+      if (n == 2) v = static_cast<std::uint16_t>(data_[pos_ - 2] | data_[pos_ - 1] << 8);
+      if (n == 1) v = static_cast<unsigned char>(data_[pos_ - 1]);
+      if (n == 4 && v > ops[2]) Fail("an enum value out of range");
+      return;
+    }
+    case DDS_OP_VAL_STR:
+      return String();
+    case DDS_OP_VAL_SEQ:
+      return Sequence(ops);
+    default:
+      Fail("a member layout not supported");
+  }
+}
+
+void CdrWalk::Sequence(const std::uint32_t* ops) {
+  const auto sub = DDS_OP_SUBTYPE(*ops);
+  if (xcdr2_ && sub > DDS_OP_VAL_8BY) U32();  // DHEADER
+  const std::uint32_t n = U32();
+  switch (sub) {
+    case DDS_OP_VAL_1BY:
+      return Take(1, n);
+    case DDS_OP_VAL_2BY:
+      return Take(2, std::uint64_t{n} * 2);
+    case DDS_OP_VAL_4BY:
+      return Take(4, std::uint64_t{n} * 4);
+    case DDS_OP_VAL_8BY:
+      return Take(8, std::uint64_t{n} * 8);
+    default:
+      break;
+  }
+  if (n > size_ - pos_) Fail("a sequence longer than the bytes left");
+  for (std::uint32_t i = 0; i < n; ++i) {
+    if (sub == DDS_OP_VAL_STR) {
+      String();
+    } else {
+      Struct(ops + DDS_OP_ADR_JSR(ops[3]));
+    }
+  }
+}
+
+}  // namespace
+
 DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc,
                              std::span<const std::uint8_t> bytes)
     : desc_(desc) {
@@ -164,8 +321,13 @@ DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc,
   }
   const std::size_t size = bytes.size() - 4;
   if (size > 0xffffffffu) throw CdrError(std::string(desc->m_typename) + ": sample too large");
-  // Cyclone normalizes in place and expects aligned data.
-  std::vector<std::uint64_t> aligned((size + 7) / 8 + 1);
+  // Cyclone normalizes in place and expects aligned data. Its check of an
+  // XCDR2 sequence of 8-byte values counts 4 bytes an element, so such a
+  // sequence can claim up to twice the bytes left: normalize then moves `off`
+  // past `size` (byte-swapping up to `size` bytes beyond the data). The
+  // buffer has that slack (zeros), and an `off` past `size` refuses the bytes
+  // before dds_stream_read could read beyond them.
+  std::vector<std::uint64_t> aligned((2 * size + 7) / 8 + 1);
   std::memcpy(aligned.data(), bytes.data() + 4, size);
   char* data = reinterpret_cast<char*>(aligned.data());
   const bool bswap = little != (std::endian::native == std::endian::little);
@@ -175,6 +337,12 @@ DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc,
     throw CdrError(std::string(desc->m_typename) + ": the " + std::to_string(size) +
                    " bytes of CDR do not decode as this type (cut short or corrupt)");
   }
+  if (off > size) {
+    throw CdrError(std::string(desc->m_typename) + ": a sequence claims " +
+                   std::to_string(off - size) + " bytes more than the " + std::to_string(size) +
+                   " bytes of CDR hold");
+  }
+  CdrWalk(desc, data, static_cast<std::uint32_t>(size), xcdr == 2).Struct(desc->m_ops);
   sample_ = dds_alloc(desc->m_size);
   dds_istream_t is;
   dds_istream_init(&is, static_cast<std::uint32_t>(size), data, xcdr);
