@@ -41,6 +41,16 @@ add_test(NAME remote_robot_netns
                  $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
                  ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
 set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+# Three predictor hosts and the rest of the stack on a fourth, then a cut link.
+add_test(NAME shard_hosts_netns
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/shard_hosts_test.sh
+                 $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-tool> $<TARGET_FILE:iac-run>
+                 ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
+set_tests_properties(shard_hosts_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300 RUN_SERIAL TRUE)
+# iac-stack run with predictor replicas, one SIGKILLed mid-run.
+add_test(NAME stack_replica_kill
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
 
 # The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)

@@ -10,6 +10,15 @@ namespace iac::svc {
 
 using dds::TopicId;
 
+namespace {
+// The leaves whose exemplars `l` holds.
+std::size_t Kept(const Learner& l) {
+  std::size_t n = 0;
+  for (RegionId id = 0; id < l.partition().region_count(); ++id) n += l.Holds(id);
+  return n;
+}
+}  // namespace
+
 Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout)
     : Service(dds::Role::kPredictor, opts, config),
       layout_(layout),
@@ -53,8 +62,12 @@ void Predictor::Poll() {
   TakePeers();
   shard_->Advance([&](const ShardOutput& out) { Publish(out); });
   set_step(shard_->next_step());
-  if (steps_ != 0 && shard_->next_step() == steps_ && state() != dds::State::kDone)
+  if (steps_ != 0 && shard_->next_step() == steps_ && state() != dds::State::kDone) {
+    const Learner& l = shard_->learner();
+    spdlog::info("learnt {} steps; keeps {} exemplars in {} of {} leaf regions ({} bytes of learning state)",
+                 steps_, l.exemplar_count(), Kept(l), l.partition().leaf_count(), l.MemoryBytes());
     SetState(dds::State::kDone);
+  }
 }
 
 std::optional<dds::Awaited> Predictor::Awaiting() const {
