@@ -17,9 +17,10 @@ namespace {
 
 }  // namespace
 
-FileSink::FileSink(const std::filesystem::path& path, std::size_t buffer_size)
+FileSink::FileSink(const std::filesystem::path& path, Existing existing, std::size_t buffer_size)
     : path_(path), buf_(buffer_size) {
-  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int mode = existing == Existing::kTruncate ? O_TRUNC : O_EXCL;
+  fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | mode | O_CLOEXEC, 0644);
   if (fd_ < 0) ThrowErrno("cannot create", path);
 }
 

@@ -40,7 +40,10 @@ class Sink {
 // or truncated.
 class FileSink final : public Sink {
  public:
-  explicit FileSink(const std::filesystem::path& path,
+  // What opening a path that exists does: truncate it, or refuse
+  // (McapIoError), so that nothing recorded is ever overwritten.
+  enum class Existing { kTruncate, kRefuse };
+  explicit FileSink(const std::filesystem::path& path, Existing existing = Existing::kTruncate,
                     std::size_t buffer_size = std::size_t{1} << 20);
   ~FileSink() override;
   FileSink(const FileSink&) = delete;

@@ -64,8 +64,9 @@ void Predictor::Poll() {
   set_step(shard_->next_step());
   if (steps_ != 0 && shard_->next_step() == steps_ && state() != dds::State::kDone) {
     const Learner& l = shard_->learner();
-    spdlog::info("learnt {} steps; keeps {} exemplars in {} of {} leaf regions ({} bytes of learning state)",
-                 steps_, l.exemplar_count(), Kept(l), l.partition().leaf_count(), l.MemoryBytes());
+    spdlog::info(
+        "learnt {} steps; keeps {} exemplars in {} of {} leaf regions ({} bytes of learning state)",
+        steps_, l.exemplar_count(), Kept(l), l.partition().leaf_count(), l.MemoryBytes());
     SetState(dds::State::kDone);
   }
 }

@@ -87,6 +87,19 @@ std::string RecordingFileName(const std::string& out, bool split, std::uint64_t 
       .string();
 }
 
+std::string FreeRecordingPath(const std::string& out, bool split) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path p(out);
+  std::string candidate = out;
+  for (int n = 1; fs::exists(RecordingFileName(candidate, split, 0), ec); ++n) {
+    candidate =
+        (p.parent_path() / (p.stem().string() + "." + std::to_string(n) + p.extension().string()))
+            .string();
+  }
+  return candidate;
+}
+
 void ValidateRecorderOptions(const RecorderOptions& ro) {
   if (ro.compression != "zstd" && ro.compression != "none") {
     throw ConfigError("--compression", "must be zstd or none, got '" + ro.compression + "'");
@@ -109,6 +122,15 @@ bool SplitDue(const RecorderOptions& ro, std::uint64_t file_messages,
 Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
                    const RecorderOptions& ro)
     : Service(dds::Role::kRecorder, opts, config), ro_(ro) {
+  const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
+  if (!ro_.out.empty()) {
+    const std::string free = FreeRecordingPath(ro_.out, split);
+    if (free != ro_.out) {
+      spdlog::warn("{} exists: recording into {} instead, and leaving it as it is",
+                   RecordingFileName(ro_.out, split, 0), RecordingFileName(free, split, 0));
+      ro_.out = free;
+    }
+  }
   jsonl_ = std::filesystem::path(ro_.out).extension() == ".jsonl";
   ValidateRecorderOptions(ro_);
   for (auto& t : TopicsOfTheRun(ro_.ddsperf, opts_.predictors > 1)) Subscribe(std::move(t));
@@ -347,7 +369,7 @@ void Recorder::OpenFile() {
   const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
   const std::string path = RecordingFileName(ro_.out, split, file_index_);
   if (jsonl_) {
-    jsonl_file_ = std::fopen(path.c_str(), "w");
+    jsonl_file_ = std::fopen(path.c_str(), "wx");  // never over an existing file
     if (!jsonl_file_) throw std::runtime_error("cannot write the recording '" + path + "'");
     jsonl_buf_.resize(1 << 20);
     std::setvbuf(jsonl_file_, jsonl_buf_.data(), _IOFBF, jsonl_buf_.size());
@@ -369,7 +391,8 @@ void Recorder::OpenMcap(const std::string& path) {
       std::chrono::duration<double>(ro_.flush_seconds));
   wo.library = "iac-recorder";
   try {
-    mcap_ = mcap::McapWriter::Create(path, wo);
+    mcap_ = std::make_unique<mcap::McapWriter>(
+        std::make_unique<mcap::FileSink>(path, mcap::FileSink::Existing::kRefuse), wo);
   } catch (const std::exception& e) {
     throw std::runtime_error("cannot write the recording '" + path + "': " + e.what());
   }

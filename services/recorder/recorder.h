@@ -203,5 +203,9 @@ bool SplitDue(const RecorderOptions& ro, std::uint64_t file_messages,
 // The file names a split recording takes: `out` itself without splitting,
 // else <stem>_<n><ext> (n from 0).
 std::string RecordingFileName(const std::string& out, bool split, std::uint64_t n);
+// `out`, or, when the recording it names exists (its first file when split),
+// the first of STEM.1.EXT, STEM.2.EXT, ... that does not: a restarted
+// recorder writes a new file and never truncates one (docs/mcap.md).
+std::string FreeRecordingPath(const std::string& out, bool split);
 
 }  // namespace iac::svc

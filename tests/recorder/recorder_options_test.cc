@@ -1,8 +1,11 @@
 // The recorder's option checks and its rule for splitting a recording
 // (docs/mcap.md, "The recorder"), without DDS.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 
 #include "services/recorder/recorder.h"
 
@@ -63,6 +66,25 @@ TEST(RecorderOptionsTest, RecordingFileNames) {
   EXPECT_EQ(RecordingFileName("out/rec.mcap", false, 3), "out/rec.mcap");
   EXPECT_EQ(RecordingFileName("out/rec.mcap", true, 0), "out/rec_0.mcap");
   EXPECT_EQ(RecordingFileName("rec.jsonl", true, 12), "rec_12.jsonl");
+}
+
+// Tests that a recording path that exists gives way to the next free one.
+TEST(RecorderOptionsTest, FreeRecordingPathNeverNamesAnExistingFile) {
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("iac-free-" + std::to_string(getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string out = (dir / "rec.mcap").string();
+  EXPECT_EQ(FreeRecordingPath(out, false), out);
+  std::ofstream(out) << "x";
+  EXPECT_EQ(FreeRecordingPath(out, false), (dir / "rec.1.mcap").string());
+  std::ofstream(dir / "rec.1.mcap") << "x";
+  EXPECT_EQ(FreeRecordingPath(out, false), (dir / "rec.2.mcap").string());
+  // Split: the first file of the set decides.
+  EXPECT_EQ(FreeRecordingPath(out, true), out);
+  std::ofstream(dir / "rec_0.mcap") << "x";
+  EXPECT_EQ(FreeRecordingPath(out, true), (dir / "rec.1.mcap").string());
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <signal.h>
 
 #include <fstream>
+#include <numeric>
 #include <set>
 #include <thread>
 
@@ -204,6 +205,42 @@ std::uint64_t MessagesBefore(const std::string& bytes, std::size_t cut) {
   return got;
 }
 
+// Records `steps` with a recorder of its own into dir/rec.mcap (or the
+// name it picks), then stops it.
+void RecordSteps(const std::filesystem::path& dir, std::uint32_t domain, const std::string& run,
+                 std::uint64_t from, std::uint64_t to) {
+  auto rec = StartRecorder(dir, domain, run);
+  Publisher pub(domain);
+  ASSERT_TRUE(pub.WaitMatched(20s)) << ReadFile(rec->log());
+  for (std::uint64_t s = from; s < to; ++s) pub.Transition(s, run);
+  std::this_thread::sleep_for(500ms);
+  rec->Signal(SIGTERM);
+  ASSERT_TRUE(rec->Wait(20s));
+  EXPECT_EQ(rec->exit_code(), 0) << ReadFile(rec->log());
+}
+
+TEST(RecorderTest, ARestartedRecorderWritesANewFileAndLeavesTheOldOneWhole) {
+  UseLoopback();
+  const auto dir = TestDir();
+  const std::uint32_t domain = TestDomain();
+  const std::string run = TestRunId();
+  RecordSteps(dir, domain, run, 0, 50);
+  const std::string first = ReadFile(dir / "rec.mcap");
+  ASSERT_FALSE(first.empty());
+  std::filesystem::rename(dir / "recorder.log", dir / "recorder-1.log");
+  RecordSteps(dir, domain, run, 50, 80);  // the same --out
+  EXPECT_EQ(ReadFile(dir / "rec.mcap"), first) << "the first recording was changed";
+  std::vector<std::uint64_t> want(50);
+  std::iota(want.begin(), want.end(), 0u);
+  EXPECT_EQ(TransitionSteps(dir / "rec.mcap"), want);
+  want.resize(30);
+  std::iota(want.begin(), want.end(), 50u);
+  EXPECT_EQ(TransitionSteps(dir / "rec.1.mcap"), want);
+  EXPECT_NE(ReadFile(dir / "recorder.log").find("rec.mcap exists: recording into"),
+            std::string::npos)
+      << ReadFile(dir / "recorder.log");
+}
+
 TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsTheCompleteChunks) {
   UseLoopback();
   const auto dir = TestDir();
@@ -215,7 +252,18 @@ TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsT
   constexpr std::uint64_t kSteps = 2000;
   for (std::uint64_t s = 0; s < kSteps; ++s) pub.Transition(s, run);
   // Idle for longer than the flush period: the open chunk reaches the disk.
+  // Under load (ASan, a busy machine) the recorder may take longer to take
+  // every sample: wait, bounded, until the file holds them all.
   std::this_thread::sleep_for(1000ms);
+  WaitUntil(20s, [&] {
+    std::error_code ec;
+    if (std::filesystem::file_size(dir / "rec.mcap", ec) == 0 || ec) return false;
+    try {
+      return TransitionSteps(dir / "rec.mcap").size() == kSteps;
+    } catch (const std::exception&) {
+      return false;  // caught between two writes
+    }
+  });
   rec->Signal(SIGKILL);
   ASSERT_TRUE(rec->Wait(20s));
   EXPECT_EQ(rec->exit_code(), 128 + SIGKILL);
