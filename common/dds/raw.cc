@@ -278,47 +278,48 @@ void CdrWalk::Sequence(const std::uint32_t* ops) {
   }
 }
 
-}  // namespace
-
-DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc,
-                             std::span<const std::uint8_t> bytes)
-    : desc_(desc) {
+// The byte order and XCDR version of the encapsulation header of `bytes`;
+// throws CdrError for a header cut short or unknown.
+struct Encapsulation {
+  bool little = false;
+  std::uint32_t xcdr = 0;
+};
+Encapsulation EncapsulationOf(const dds_topic_descriptor_t* desc,
+                              std::span<const std::uint8_t> bytes) {
   if (bytes.size() < 4) {
     throw CdrError(std::string(desc->m_typename) + ": " + std::to_string(bytes.size()) +
                    " bytes, shorter than the 4-byte encapsulation header");
   }
   const unsigned id = (unsigned{bytes[0]} << 8) | bytes[1];
-  bool little = false;
-  std::uint32_t xcdr = 0;
   switch (id) {
     case 0x0000:
     case 0x0002:
-      little = false;
-      xcdr = 1;
-      break;  // CDR_BE, PL_CDR_BE
+      return {false, 1};  // CDR_BE, PL_CDR_BE
     case 0x0001:
     case 0x0003:
-      little = true;
-      xcdr = 1;
-      break;  // CDR_LE, PL_CDR_LE
+      return {true, 1};  // CDR_LE, PL_CDR_LE
     case 0x0006:
     case 0x0008:
     case 0x000a:
-      little = false;
-      xcdr = 2;
-      break;  // (D_|PL_)CDR2_BE
+      return {false, 2};  // (D_|PL_)CDR2_BE
     case 0x0007:
     case 0x0009:
     case 0x000b:
-      little = true;
-      xcdr = 2;
-      break;  // (D_|PL_)CDR2_LE
+      return {true, 2};  // (D_|PL_)CDR2_LE
     default: {
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%04x", id);
       throw CdrError(std::string(desc->m_typename) + ": unknown encapsulation " + hex);
     }
   }
+}
+
+}  // namespace
+
+DecodedSample::DecodedSample(const dds_topic_descriptor_t* desc,
+                             std::span<const std::uint8_t> bytes)
+    : desc_(desc) {
+  const auto [little, xcdr] = EncapsulationOf(desc, bytes);
   const std::size_t size = bytes.size() - 4;
   if (size > 0xffffffffu) throw CdrError(std::string(desc->m_typename) + ": sample too large");
   // Cyclone normalizes in place and expects aligned data. Its check of an

@@ -89,7 +89,10 @@ class RawWriter : public WriterBase {
 
 // A sample decoded from its serialized bytes into the generated C type
 // (owned: freed with dds_sample_free). Throws CdrError for bytes that are
-// cut short, have an unknown encapsulation, or do not match the type.
+// cut short, have an unknown encapsulation, or do not match the type. Beyond
+// Cyclone's normalize, every read dds_stream_read will make is checked to
+// lie within the bytes, and booleans must be 0 or 1 and enums in range; the
+// types must use the member layouts of idl/iac.idl (docs/fuzzing.md).
 class DecodedSample {
  public:
   DecodedSample(const dds_topic_descriptor_t* desc, std::span<const std::uint8_t> bytes);
