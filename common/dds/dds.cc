@@ -72,6 +72,11 @@ Qos& Qos::UserData(const std::string& data) {
   dds_qset_userdata(qos_.get(), data.data(), data.size());
   return *this;
 }
+Qos& Qos::IgnoreOwnParticipant() {
+  dds_qset_ignorelocal(get(), DDS_IGNORELOCAL_PARTICIPANT);
+  return *this;
+}
+
 Qos& Qos::EntityName(const std::string& name) {
   dds_qset_entity_name(qos_.get(), name.c_str());
   return *this;

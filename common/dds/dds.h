@@ -89,6 +89,8 @@ class Qos {
   // Opaque bytes readers and writers carry in discovery (we put the role).
   Qos& UserData(const std::string& data);
   Qos& EntityName(const std::string& name);
+  // A reader that never receives what its own participant writes.
+  Qos& IgnoreOwnParticipant();
 
  private:
   struct Deleter {

@@ -175,14 +175,19 @@ class Service {
       }
     });
   }
+  // A reader of `topic` that wakes the service. With `ignore_own` it never
+  // receives this service's own samples: needed for a topic the service
+  // also writes, since a write delivered to a reader of the same participant
+  // runs that reader's listener inside the write, and the write may itself
+  // run in a listener (a deadlock in Cyclone DDS 0.10).
   template <class T>
-  Reader<T> AddReader(const Topic<T>& topic) {
+  Reader<T> AddReader(const Topic<T>& topic, bool ignore_own = false) {
     if (TopicTraits<T>::kId == TopicId::kServiceStatus || role_ == Role::kRecorder) {
       Reader<T> r = MakeReader<T>(participant_, topic, reader_tag_);
       waitset_.Attach(r.condition(), 1);
       return r;
     }
-    return MakeReader<T>(participant_, topic, reader_tag_, &listener_);
+    return MakeReader<T>(participant_, topic, reader_tag_, &listener_, ignore_own);
   }
   // Declares that `w`, a writer of `topic`, must have matched the reader of
   // every role of the stack that subscribes to `topic` before this service is

@@ -91,11 +91,13 @@ Writer<T> MakeWriter(const Participant& p, const Topic<T>& topic) {
 
 // A reader of T with its topic's QoS, declaring `tag` (ReaderTag) in its user
 // data; an empty tag declares none (a monitor that no writer waits for).
+// With `ignore_own`, it never receives what `p` writes.
 template <class T>
 Reader<T> MakeReader(const Participant& p, const Topic<T>& topic, const std::string& tag,
-                     const Listener* listener = nullptr) {
+                     const Listener* listener = nullptr, bool ignore_own = false) {
   Qos q = TopicQos(TopicTraits<T>::kId);
   if (!tag.empty()) q.UserData(tag);
+  if (ignore_own) q.IgnoreOwnParticipant();
   return Reader<T>(p, topic, q, listener);
 }
 

@@ -165,6 +165,12 @@ bool Learner::Holds(RegionId id) const {
   return id < regions_.size() && regions_[id].expert != nullptr;
 }
 
+std::size_t Learner::held_leaves() const {
+  std::size_t n = 0;
+  for (const Region& r : regions_) n += r.expert != nullptr;
+  return n;
+}
+
 bool Learner::SearchesSplitNext(RegionId id) const {
   const Region& r = regions_.at(id);
   const std::size_t n = r.block.size() + 1;
@@ -176,15 +182,13 @@ void Learner::ApplyRemoteSplit(const SplitEvent& split) {
     throw std::invalid_argument("region " + std::to_string(split.parent) +
                                 " is held here, so only this learner splits it");
   }
-  if (split.left != regions_.size() || split.right != split.left + 1) {
+  if (split.right != split.left + 1 || split.left == 0) {
     throw std::invalid_argument("split of region " + std::to_string(split.parent) + " into " +
                                 std::to_string(split.left) + " and " + std::to_string(split.right) +
-                                ", the next ids are " + std::to_string(regions_.size()) + " and " +
-                                std::to_string(regions_.size() + 1));
+                                ": a split makes two new ids in a row");
   }
-  partition_.Apply(split);  // throws for a parent that is not a leaf
-  regions_.emplace_back();
-  regions_.emplace_back();
+  partition_.Apply(split);  // throws for a parent that is not a leaf, or ids in use
+  if (regions_.size() <= split.right) regions_.resize(split.right + 1);
 }
 
 Learner::RegionState Learner::State(RegionId id) const {

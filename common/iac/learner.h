@@ -79,12 +79,16 @@ class Learner {
   };
   // True if `id` is a leaf whose exemplars and expert are here.
   bool Holds(RegionId id) const;
+  // The leaves held here.
+  std::size_t held_leaves() const;
   // True if learning one more exemplar in held leaf `id` runs criterion C1's
   // split search (the caller must then know every split made before).
   bool SearchesSplitNext(RegionId id) const;
   // Applies a split that another learner made of a leaf this one does not
-  // hold. Throws std::invalid_argument if the parent is held, not a leaf, or
-  // the child ids are not the next two ids of the tree.
+  // hold; splits of different leaves may come in any order. Throws
+  // std::invalid_argument if the parent is held or not a leaf, or the child
+  // ids are in use. A split made here takes the next two ids after the
+  // highest known: the caller applies every split made before it first.
   void ApplyRemoteSplit(const SplitEvent& split);
   // The state of held leaf `id` (a copy).
   RegionState State(RegionId id) const;

@@ -142,6 +142,7 @@ void Shard::AddOutcome(std::uint64_t step, RegionId region, bool caused_split) {
                                 std::to_string(region) + ", a copy says region " +
                                 std::to_string(it->second.region));
   }
+  Confirm(step);
   MoveFrontier();
 }
 
@@ -152,6 +153,11 @@ void Shard::AddSplit(const SplitEvent& split, const Owners& left, const Owners& 
     throw std::invalid_argument("split of region " + std::to_string(split.parent) + " at step " +
                                 std::to_string(split.step) + " differs from the copy known");
   }
+  if (added && !learner_.Holds(split.parent)) {  // a split made here is applied already
+    unapplied_.insert(split.step);
+    split_of_[split.parent] = split.step;
+  }
+  Confirm(split.step);
   MoveFrontier();
 }
 
@@ -175,17 +181,13 @@ void Shard::Advance(const std::function<void(const ShardOutput&)>& emit) {
 
 bool Shard::Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit) {
   ApplySplitsBefore(x.step);
-  RegionId leaf = learner_.partition().Locate(x.sm);
+  RegionId leaf = 0;
+  if (!Settle(x, leaf)) return false;
   if (!ownership_.Keeps(leaf, layout_.index)) {
-    // Only the owners split a leaf: before the steps before are known, the
-    // leaf may have split, and a child of it come here.
-    if (!Known(x.step)) return false;
-    leaf = learner_.partition().Locate(x.sm);
-    if (!ownership_.Keeps(leaf, layout_.index)) {
-      ownership_.Count(leaf);
-      if (x.step >= frontier_) foreign_.emplace(x.step, leaf);
-      return true;
-    }
+    ownership_.Count(leaf);
+    if (x.step >= frontier_) foreign_.emplace(x.step, leaf);
+    if (!Confirmed(x.step)) unconfirmed_[leaf].insert(x.step);
+    return true;
   }
   if (!learner_.Holds(leaf)) {
     Wait("region " + std::to_string(leaf) + " from its owners " + OwnersText(leaf));
@@ -224,7 +226,8 @@ ShardOutput Shard::Learn(const Exemplar& x, RegionId leaf) {
       out.handovers.push_back(std::move(h));
     }
     AddSplit(*split, out.left_owners, out.right_owners);  // throws if a replica's copy differs
-    applied_through_ = x.step + 1;
+    unapplied_.erase(x.step);                             // a replica's copy may have come first
+    split_of_.erase(split->parent);
   }
   AddOutcome(x.step, out.result.region, split.has_value());
   return out;
@@ -245,22 +248,60 @@ bool Shard::Known(std::uint64_t step) {
   return true;
 }
 
-void Shard::ApplySplitsBefore(std::uint64_t step) {
-  // Splits apply in step order, and only below the frontier, where none is missing.
-  const std::uint64_t bound = std::min(step, frontier_);
-  if (bound <= applied_through_) return;
-  for (auto it = splits_.lower_bound(applied_through_); it != splits_.end() && it->first < bound;
-       ++it) {
-    learner_.ApplyRemoteSplit(it->second.event);
-    ownership_.Apply(it->second.event, it->second.left, it->second.right);
+bool Shard::Settle(const Exemplar& x, RegionId& leaf) {
+  // Only the owners split a leaf, and they learn its steps in order: the
+  // leaf holds SM(t) unless one of its steps before t split it.
+  for (;;) {
+    leaf = learner_.partition().Locate(x.sm);
+    if (ownership_.Keeps(leaf, layout_.index)) return true;
+    const auto split = split_of_.find(leaf);
+    if (split != split_of_.end() && split->second < x.step) {
+      Apply(split->second);
+      continue;
+    }
+    const auto u = unconfirmed_.find(leaf);
+    if (u == unconfirmed_.end() || u->second.empty()) return true;
+    Wait("the outcome of step " + std::to_string(*u->second.begin()) + " from the owners " +
+         OwnersText(leaf) + " of region " + std::to_string(leaf));
+    return false;
   }
-  applied_through_ = bound;
+}
+
+void Shard::ApplySplitsBefore(std::uint64_t step) {
+  // Below the frontier no split is missing: those not applied yet go in
+  // step order, so that a split made here takes the next ids of the tree.
+  const std::uint64_t bound = std::min(step, frontier_);
+  while (!unapplied_.empty() && *unapplied_.begin() < bound) Apply(*unapplied_.begin());
+}
+
+void Shard::Apply(std::uint64_t split_step) {
+  const KnownSplit& k = splits_.at(split_step);
+  learner_.ApplyRemoteSplit(k.event);
+  ownership_.Apply(k.event, k.left, k.right);
+  unapplied_.erase(split_step);
+  split_of_.erase(k.event.parent);
   AdoptPending();
+}
+
+bool Shard::Confirmed(std::uint64_t step) const {
+  if (step < frontier_) return true;
+  const auto o = outcomes_.find(step);
+  return o != outcomes_.end() && (!o->second.split || splits_.count(step));
+}
+
+void Shard::Confirm(std::uint64_t step) {
+  const auto f = foreign_.find(step);
+  if (f == foreign_.end() || !Confirmed(step)) return;
+  const auto u = unconfirmed_.find(f->second);
+  if (u == unconfirmed_.end()) return;
+  u->second.erase(step);
+  if (u->second.empty()) unconfirmed_.erase(u);
 }
 
 void Shard::MoveFrontier() {
   for (auto it = outcomes_.begin(); it != outcomes_.end() && it->first == frontier_;) {
     if (it->second.split && !splits_.count(frontier_)) return;
+    Confirm(frontier_);
     foreign_.erase(frontier_);
     it = outcomes_.erase(it);
     ++frontier_;

@@ -10,6 +10,7 @@
 #include <functional>
 #include <map>
 #include <optional>
+#include <set>
 #include <span>
 #include <string>
 #include <utility>
@@ -129,6 +130,13 @@ class Shard {
   };
   static const ShardLayout& Checked(const ShardLayout& layout);  // aborts if invalid
   bool Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit);
+  // Locates SM(t) of a step, applying the known splits of the leaves it
+  // falls in that are not kept here; false (with what it waits for) while a
+  // step before it in such a leaf has no known outcome, which may be a split.
+  bool Settle(const Exemplar& x, RegionId& leaf);
+  void Apply(std::uint64_t split_step);
+  bool Confirmed(std::uint64_t step) const;
+  void Confirm(std::uint64_t step);
   ShardOutput Learn(const Exemplar& x, RegionId leaf);
   // True once the outcome (and split) of every step before `step` is known;
   // the splits among them are then applied.
@@ -143,13 +151,16 @@ class Shard {
   Learner learner_;
   Ownership ownership_;
   std::deque<Exemplar> queue_;
-  std::uint64_t next_ = 0;                      // the step of the next transition to learn
-  std::uint64_t queued_ = 0;                    // the step of the next transition to queue
-  std::uint64_t frontier_ = 0;                  // outcomes (and splits) known for every step below
-  std::map<std::uint64_t, Outcome> outcomes_;   // known, at or above the frontier
-  std::map<std::uint64_t, RegionId> foreign_;   // steps learnt elsewhere, not yet confirmed
-  std::map<std::uint64_t, KnownSplit> splits_;  // every split known, by step
-  std::uint64_t applied_through_ = 0;           // the splits of steps below are applied
+  std::uint64_t next_ = 0;                     // the step of the next transition to learn
+  std::uint64_t queued_ = 0;                   // the step of the next transition to queue
+  std::uint64_t frontier_ = 0;                 // outcomes (and splits) known for every step below
+  std::map<std::uint64_t, Outcome> outcomes_;  // known, at or above the frontier
+  std::map<std::uint64_t, RegionId> foreign_;  // steps learnt elsewhere, above the frontier
+  std::map<RegionId, std::set<std::uint64_t>> unconfirmed_;  // by leaf: its steps learnt elsewhere
+                                                             // whose outcome is not known yet
+  std::map<std::uint64_t, KnownSplit> splits_;               // every split known, by step
+  std::set<std::uint64_t> unapplied_;           // the steps of known splits not applied yet
+  std::map<RegionId, std::uint64_t> split_of_;  // the parents of unapplied splits
   std::map<RegionId, Handover> pending_;        // handovers for this instance, not yet adopted
   std::optional<std::string> blocker_;
 };

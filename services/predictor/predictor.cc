@@ -10,15 +10,6 @@ namespace iac::svc {
 
 using dds::TopicId;
 
-namespace {
-// The leaves whose exemplars `l` holds.
-std::size_t Kept(const Learner& l) {
-  std::size_t n = 0;
-  for (RegionId id = 0; id < l.partition().region_count(); ++id) n += l.Holds(id);
-  return n;
-}
-}  // namespace
-
 Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout)
     : Service(dds::Role::kPredictor, opts, config),
       layout_(layout),
@@ -41,17 +32,21 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
                                    std::to_string(opts.predictors));
   }
   if (sharded()) {
-    peer_errors_.emplace(AddReader(error_topic_));
-    peer_splits_.emplace(AddReader(split_topic_));
-    peer_handovers_.emplace(AddReader(handover_topic_));
+    // Only the other instances' samples (the shard knows its own).
+    peer_errors_.emplace(AddReader(error_topic_, true));
+    peer_splits_.emplace(AddReader(split_topic_, true));
+    peer_handovers_.emplace(AddReader(handover_topic_, true));
   }
   RequireReaders(error_writer_, TopicId::kPredictionError);
   RequireReaders(split_writer_, TopicId::kRegionSplit);
   RequireReaders(stats_writer_, TopicId::kRegionStats);
   if (sharded()) RequireReaders(handover_writer_, TopicId::kRegionHandover);  // else never written
-  // --batch-ms (free-running): many results a packet.
-  Defer(split_writer_);
-  Defer(error_writer_);
+  // --batch-ms (free-running): many results a packet; but the other
+  // instances wait for the errors and splits (docs/distribution.md).
+  if (!sharded()) {
+    Defer(split_writer_);
+    Defer(error_writer_);
+  }
   Defer(stats_writer_);
 }
 
@@ -66,7 +61,7 @@ void Predictor::Poll() {
     const Learner& l = shard_->learner();
     spdlog::info(
         "learnt {} steps; keeps {} exemplars in {} of {} leaf regions ({} bytes of learning state)",
-        steps_, l.exemplar_count(), Kept(l), l.partition().leaf_count(), l.MemoryBytes());
+        steps_, l.exemplar_count(), l.held_leaves(), l.partition().leaf_count(), l.MemoryBytes());
     SetState(dds::State::kDone);
   }
 }

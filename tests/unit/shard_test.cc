@@ -171,7 +171,7 @@ TEST_F(ShardTest, OneShardIsTheLearner) {
 }
 
 TEST_F(ShardTest, ThreeShardsLearnWhatOneLearnerLearnsInAnyDeliveryOrder) {
-  for (std::uint64_t seed : {1u, 2u, 3u}) {
+  for (std::uint64_t seed = 1; seed <= 12; ++seed) {
     Bus bus(config_, spec_, 3, 1, seed);
     bus.Run(run_.steps);
     ExpectOracle(bus);
@@ -196,6 +196,14 @@ TEST_F(ShardTest, ReplicasKeepEachExemplarTwiceAndAgreeOnOwners) {
   for (const auto& s : bus.shards_) {
     for (RegionId id = 0; id < a.Loads().size() + 200; ++id)
       EXPECT_EQ(s->ownership().of(id), a.of(id));
+  }
+}
+
+TEST_F(ShardTest, FourShardsWithTwoReplicasInManyDeliveryOrders) {
+  for (std::uint64_t seed = 20; seed < 28; ++seed) {
+    Bus bus(config_, spec_, 4, 2, seed);
+    bus.Run(run_.steps);
+    ExpectOracle(bus);
   }
 }
 
