@@ -122,15 +122,15 @@ std::optional<SplitEvent> Learner::MaybeSplit(RegionId id, std::uint64_t step) {
   SplitEvent ev;
   ev.step = step;
   ev.parent = id;
-  ev.left = static_cast<RegionId>(regions_.size());
+  ev.left = next_left_.value_or(static_cast<RegionId>(regions_.size()));
   ev.right = ev.left + 1;
+  next_left_.reset();
   ev.dim = cut.dim;
   ev.cut = cut.cut;
   ev.left_count = static_cast<std::uint32_t>(cut.left_count);
   ev.right_count = static_cast<std::uint32_t>(regions_[id].block.size() - cut.left_count);
 
-  regions_.emplace_back();
-  regions_.emplace_back();
+  if (regions_.size() <= ev.right) regions_.resize(ev.right + 1);
   Region& parent = regions_[id];
   Region& left = regions_[ev.left];
   Region& right = regions_[ev.right];

@@ -92,6 +92,10 @@ class Learner {
   void ApplyRemoteSplit(const SplitEvent& split);
   // The state of held leaf `id` (a copy).
   RegionState State(RegionId id) const;
+  // The ids the next split made here takes (`left` and `left` + 1) instead
+  // of the two after the highest id known: for a shard that knows every
+  // split before the step, though not all are applied.
+  void SetNextSplitIds(RegionId left) { next_left_ = left; }
   // Gives held leaf `id` away: returns its state and keeps only the tree.
   RegionState Release(RegionId id);
   // Takes a leaf that this learner does not hold; the expert is rebuilt from
@@ -126,6 +130,7 @@ class Learner {
   SplitScratch scratch_;
   std::vector<float> prediction_;
   std::uint64_t exemplar_count_ = 0;
+  std::optional<RegionId> next_left_;  // SetNextSplitIds
 };
 
 // The StepOutcome of `r`, the result of learner.Learn at `step`: the values

@@ -4,6 +4,7 @@
 #include <numeric>
 #include <stdexcept>
 #include <string>
+#include <tuple>
 
 namespace iac {
 namespace {
@@ -39,40 +40,38 @@ Ownership::Ownership(std::uint32_t count, std::uint32_t replicas)
     : count_(count), replicas_(replicas) {
   Owners root(replicas);
   std::iota(root.begin(), root.end(), 1u);
-  owners_.push_back(std::move(root));
-  exemplars_.push_back(0);
-  leaf_.push_back(true);
+  regions_.push_back(Region{std::move(root), 0, 0, std::nullopt});
 }
 
 const Owners& Ownership::of(RegionId id) const {
   static const Owners kNone;
-  return id < owners_.size() ? owners_[id] : kNone;
+  return id < regions_.size() ? regions_[id].owners : kNone;
 }
 
 bool Ownership::Keeps(RegionId id, std::uint32_t index) const { return Contains(of(id), index); }
 
-void Ownership::Count(RegionId leaf) { ++exemplars_.at(leaf); }
-
-std::vector<std::uint64_t> Ownership::Loads() const {
+std::vector<std::uint64_t> Ownership::Loads(std::uint64_t before) const {
   std::vector<std::uint64_t> load(count_, 0);
-  for (std::size_t id = 0; id < owners_.size(); ++id) {
-    if (!leaf_[id]) continue;
-    for (std::uint32_t i : owners_[id]) load[i - 1] += exemplars_[id];
+  for (std::size_t id = 0; id < regions_.size(); ++id) {
+    const Region& r = regions_[id];
+    const bool made = id == 0 || (!r.owners.empty() && r.made < before);
+    if (!made || (r.split && *r.split < before)) continue;
+    for (std::uint32_t i : r.owners) load[i - 1] += r.count;
   }
   return load;
 }
 
 std::pair<Owners, Owners> Ownership::Assign(const SplitEvent& split) const {
-  const Owners& parent = owners_.at(split.parent);
-  std::vector<std::uint64_t> load = Loads();
-  for (std::uint32_t i : parent) load[i - 1] -= exemplars_[split.parent] - split.left_count;
+  const Region& parent = regions_.at(split.parent);
+  std::vector<std::uint64_t> load = Loads(split.step);
+  for (std::uint32_t i : parent.owners) load[i - 1] += split.left_count - parent.count;
   std::vector<std::uint32_t> order(count_);
   std::iota(order.begin(), order.end(), 1u);
   std::stable_sort(order.begin(), order.end(),
                    [&](std::uint32_t a, std::uint32_t b) { return load[a - 1] < load[b - 1]; });
   Owners right(order.begin(), order.begin() + replicas_);
   std::sort(right.begin(), right.end());
-  return {parent, right};
+  return {parent.owners, right};
 }
 
 void Ownership::Check(const Owners& o, RegionId id) const {
@@ -89,18 +88,17 @@ void Ownership::Check(const Owners& o, RegionId id) const {
 void Ownership::Apply(const SplitEvent& split, const Owners& left, const Owners& right) {
   Check(left, split.left);
   Check(right, split.right);
-  if (split.right >= owners_.size()) {
-    owners_.resize(split.right + 1);
-    exemplars_.resize(split.right + 1, 0);
-    leaf_.resize(split.right + 1, false);
+  // Splits may be recorded in any order: a child's own split may be known first.
+  const std::size_t size = std::max<std::size_t>(split.right, split.parent) + 1;
+  if (regions_.size() < size) regions_.resize(size);
+  for (auto [id, owners, n] : {std::tuple{split.left, &left, split.left_count},
+                               std::tuple{split.right, &right, split.right_count}}) {
+    Region& r = regions_[id];
+    r.owners = *owners;
+    r.made = split.step;
+    r.count = n;
   }
-  owners_[split.left] = left;
-  owners_[split.right] = right;
-  exemplars_[split.left] = split.left_count;
-  exemplars_[split.right] = split.right_count;
-  exemplars_[split.parent] = 0;
-  leaf_[split.left] = leaf_[split.right] = true;
-  leaf_[split.parent] = false;
+  regions_[split.parent].split = split.step;
 }
 
 // ---- Shard: inputs ----------------------------------------------------------
@@ -148,15 +146,20 @@ void Shard::AddOutcome(std::uint64_t step, RegionId region, bool caused_split) {
 
 void Shard::AddSplit(const SplitEvent& split, const Owners& left, const Owners& right) {
   const auto [it, added] = splits_.emplace(split.step, KnownSplit{split, left, right});
-  if (!added &&
-      !(it->second.event == split && it->second.left == left && it->second.right == right)) {
-    throw std::invalid_argument("split of region " + std::to_string(split.parent) + " at step " +
-                                std::to_string(split.step) + " differs from the copy known");
+  if (!added) {
+    if (!(it->second.event == split && it->second.left == left && it->second.right == right)) {
+      const KnownSplit& k = it->second;
+      throw std::invalid_argument(
+          "split of region " + std::to_string(split.parent) + " at step " +
+          std::to_string(split.step) + " into " + std::to_string(split.left) + " " + Text(left) +
+          " and " + std::to_string(split.right) + " " + Text(right) +
+          " differs from the copy known: into " + std::to_string(k.event.left) + " " +
+          Text(k.left) + " and " + std::to_string(k.event.right) + " " + Text(k.right));
+    }
+    return;  // a replica's copy, or this instance's own
   }
-  if (added && !learner_.Holds(split.parent)) {  // a split made here is applied already
-    unapplied_.insert(split.step);
-    split_of_[split.parent] = split.step;
-  }
+  ownership_.Apply(split, left, right);
+  if (!learner_.Holds(split.parent)) split_of_[split.parent] = split.step;  // for Settle
   Confirm(split.step);
   MoveFrontier();
 }
@@ -171,38 +174,53 @@ void Shard::AddHandover(Handover h) {
 // ---- Shard: learning ----------------------------------------------------------
 
 void Shard::Advance(const std::function<void(const ShardOutput&)>& emit) {
+  // In step order, except that a step that waits holds up only the later
+  // steps of its leaf: a step in another leaf cannot belong to it.
+  constexpr std::size_t kAhead = 1024;  // steps looked at past the first that waits
   blocker_.reset();
-  while (!queue_.empty()) {
-    if (!Step(queue_.front(), emit)) return;
-    queue_.pop_front();
-    ++next_;
+  waiting_.clear();
+  std::size_t ahead = 0;
+  for (auto it = queue_.begin(); it != queue_.end() && ahead < kAhead;) {
+    RegionId leaf = 0;
+    if (Step(*it, emit, leaf)) {
+      it = queue_.erase(it);
+    } else {
+      waiting_.insert(leaf);
+      ++it;
+    }
+    if (!waiting_.empty()) ++ahead;
   }
+  AdoptPending();
 }
 
-bool Shard::Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit) {
-  ApplySplitsBefore(x.step);
-  RegionId leaf = 0;
+bool Shard::Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit,
+                 RegionId& leaf) {
   if (!Settle(x, leaf)) return false;
   if (!ownership_.Keeps(leaf, layout_.index)) {
-    ownership_.Count(leaf);
     if (x.step >= frontier_) foreign_.emplace(x.step, leaf);
     if (!Confirmed(x.step)) unconfirmed_[leaf].insert(x.step);
     return true;
   }
+  if (!learner_.Holds(leaf)) AdoptPending();
   if (!learner_.Holds(leaf)) {
     Wait("region " + std::to_string(leaf) + " from its owners " + OwnersText(leaf));
     return false;
   }
-  // A split takes the next ids of the whole tree: every split before must be known.
+  // A split takes the next ids of the whole tree, and the owners of its
+  // right child depend on every leaf: every split before must be known.
   if (learner_.SearchesSplitNext(leaf) && !Known(x.step)) return false;
   emit(Learn(x, leaf));
   return true;
 }
 
 ShardOutput Shard::Learn(const Exemplar& x, RegionId leaf) {
+  if (learner_.SearchesSplitNext(leaf)) {
+    const auto before =
+        static_cast<RegionId>(std::distance(splits_.begin(), splits_.lower_bound(x.step)));
+    learner_.SetNextSplitIds(1 + 2 * before);
+  }
   ShardOutput out;
   out.result = learner_.Learn(x.sm, x.s_next, x.step);
-  ownership_.Count(leaf);
   MakeOutcome(learner_, out.result, x.step, out.outcome);
   for (const RegionUpdate& u : out.outcome.updates) {
     out.exemplars.push_back(learner_.exemplars(u.value.region).size());
@@ -210,10 +228,9 @@ ShardOutput Shard::Learn(const Exemplar& x, RegionId leaf) {
   const std::optional<SplitEvent>& split = out.result.split;
   if (split) {
     std::tie(out.left_owners, out.right_owners) = ownership_.Assign(*split);
-    ownership_.Apply(*split, out.left_owners, out.right_owners);
     // Every owner of the parent sends a child that has new owners, so that
     // one of them is enough; those not among its owners let it go.
-    const Owners& parent = ownership_.of(split->parent);
+    const Owners parent = ownership_.of(split->parent);
     for (auto [child, owners] :
          {std::pair{split->left, out.left_owners}, std::pair{split->right, out.right_owners}}) {
       if (std::includes(parent.begin(), parent.end(), owners.begin(), owners.end())) continue;
@@ -226,26 +243,21 @@ ShardOutput Shard::Learn(const Exemplar& x, RegionId leaf) {
       out.handovers.push_back(std::move(h));
     }
     AddSplit(*split, out.left_owners, out.right_owners);  // throws if a replica's copy differs
-    unapplied_.erase(x.step);                             // a replica's copy may have come first
-    split_of_.erase(split->parent);
+    split_of_.erase(split->parent);                       // in the tree already
   }
   AddOutcome(x.step, out.result.region, split.has_value());
   return out;
 }
 
 bool Shard::Known(std::uint64_t step) {
-  if (frontier_ < step) {
-    const auto it = foreign_.find(frontier_);
-    const bool split = outcomes_.count(frontier_) != 0;  // its split is missing
-    Wait(std::string(split ? "the split" : "the outcome") + " of step " +
-         std::to_string(frontier_) +
-         (it == foreign_.end() ? ""
-                               : " from the owners " + OwnersText(it->second) + " of region " +
-                                     std::to_string(it->second)));
-    return false;
-  }
-  ApplySplitsBefore(step);
-  return true;
+  if (frontier_ >= step) return true;
+  const auto it = foreign_.find(frontier_);
+  const bool split = outcomes_.count(frontier_) != 0;  // its split is missing
+  Wait(std::string(split ? "the split" : "the outcome") + " of step " + std::to_string(frontier_) +
+       (it == foreign_.end() ? ""
+                             : " from the owners " + OwnersText(it->second) + " of region " +
+                                   std::to_string(it->second)));
+  return false;
 }
 
 bool Shard::Settle(const Exemplar& x, RegionId& leaf) {
@@ -253,6 +265,7 @@ bool Shard::Settle(const Exemplar& x, RegionId& leaf) {
   // leaf holds SM(t) unless one of its steps before t split it.
   for (;;) {
     leaf = learner_.partition().Locate(x.sm);
+    if (waiting_.count(leaf)) return false;  // behind a step of its own leaf
     if (ownership_.Keeps(leaf, layout_.index)) return true;
     const auto split = split_of_.find(leaf);
     if (split != split_of_.end() && split->second < x.step) {
@@ -267,20 +280,10 @@ bool Shard::Settle(const Exemplar& x, RegionId& leaf) {
   }
 }
 
-void Shard::ApplySplitsBefore(std::uint64_t step) {
-  // Below the frontier no split is missing: those not applied yet go in
-  // step order, so that a split made here takes the next ids of the tree.
-  const std::uint64_t bound = std::min(step, frontier_);
-  while (!unapplied_.empty() && *unapplied_.begin() < bound) Apply(*unapplied_.begin());
-}
-
 void Shard::Apply(std::uint64_t split_step) {
-  const KnownSplit& k = splits_.at(split_step);
-  learner_.ApplyRemoteSplit(k.event);
-  ownership_.Apply(k.event, k.left, k.right);
-  unapplied_.erase(split_step);
-  split_of_.erase(k.event.parent);
-  AdoptPending();
+  const SplitEvent& e = splits_.at(split_step).event;
+  learner_.ApplyRemoteSplit(e);
+  split_of_.erase(e.parent);
 }
 
 bool Shard::Confirmed(std::uint64_t step) const {
@@ -308,13 +311,25 @@ void Shard::MoveFrontier() {
   }
 }
 
+bool Shard::MakeLeaf(RegionId id) {
+  if (learner_.partition().Contains(id)) return learner_.partition().IsLeaf(id);
+  for (const auto& [step, k] : splits_) {
+    if (k.event.left != id && k.event.right != id) continue;
+    // Safe once every step up to the split is learnt here: none of them can
+    // then be located in the parent after the split is applied.
+    if (step >= next_step() || !MakeLeaf(k.event.parent)) return false;
+    Apply(step);
+    return true;
+  }
+  return false;
+}
+
 void Shard::AdoptPending() {
   for (auto it = pending_.begin(); it != pending_.end();) {
     const RegionId id = it->first;
     if (learner_.Holds(id)) {
       it = pending_.erase(it);
-    } else if (learner_.partition().Contains(id) && learner_.partition().IsLeaf(id) &&
-               ownership_.Keeps(id, layout_.index)) {
+    } else if (ownership_.Keeps(id, layout_.index) && MakeLeaf(id)) {
       learner_.Adopt(std::move(it->second.state));
       it = pending_.erase(it);
     } else {

@@ -6,8 +6,8 @@
 #pragma once
 
 #include <cstdint>
-#include <deque>
 #include <functional>
+#include <list>
 #include <map>
 #include <optional>
 #include <set>
@@ -35,8 +35,8 @@ std::optional<ParamError> Invalid(const ShardLayout& layout);
 // Instance indices (1-based), ascending, distinct.
 using Owners = std::vector<std::uint32_t>;
 
-// Who keeps each leaf, and how many exemplars each leaf holds, as every
-// instance counts them from the transitions it sees.
+// Who keeps each region, and the rule that assigns new leaves. It knows
+// every split announced, whether or not the tree of this instance has it yet.
 class Ownership {
  public:
   // The root (region 0) is kept by instances 1 … replicas.
@@ -45,27 +45,34 @@ class Ownership {
   // The owners of region `id` (empty for an unknown id).
   const Owners& of(RegionId id) const;
   bool Keeps(RegionId id, std::uint32_t index) const;
-  // One more exemplar in leaf `leaf`.
-  void Count(RegionId leaf);
-  // The owners a split of `split.parent` gives its children, from the counts
-  // as they are now: the left child keeps the parent's owners, the right one
-  // goes to the `replicas` instances that then keep the fewest exemplars
-  // (ties: the lower index). The splitter's rule; others apply its answer.
+  // The owners a split of `split.parent` gives its children: the left child
+  // keeps the parent's owners, the right one goes to the `replicas`
+  // instances that keep the fewest exemplars (ties: the lower index). A
+  // leaf's exemplars are counted as it was made (its split's child count):
+  // a figure every instance knows exactly from the splits before the step,
+  // whatever order it learns them in. The splitter's rule; others apply its
+  // answer. Every split before `split.step` must have been recorded.
   std::pair<Owners, Owners> Assign(const SplitEvent& split) const;
   // Records a split and its children's owners. Throws std::invalid_argument
   // for owners that are not `replicas` distinct, ascending indices.
   void Apply(const SplitEvent& split, const Owners& left, const Owners& right);
-  // Exemplars kept by each instance (index 1 first), replicas counted.
-  std::vector<std::uint64_t> Loads() const;
+  // Exemplars kept by each instance (index 1 first), counted as above, in
+  // the leaves of the tree just before step `before`.
+  std::vector<std::uint64_t> Loads(std::uint64_t before) const;
+  std::size_t regions() const { return regions_.size(); }
 
  private:
+  struct Region {
+    Owners owners;
+    std::uint64_t made = 0;              // the step of the split that made it (root: 0)
+    std::uint64_t count = 0;             // its exemplars then
+    std::optional<std::uint64_t> split;  // the step of its own split
+  };
   void Check(const Owners& o, RegionId id) const;
 
   std::uint32_t count_;
   std::uint32_t replicas_;
-  std::vector<Owners> owners_;            // by region id; parents keep theirs
-  std::vector<std::uint64_t> exemplars_;  // by region id; 0 for parents
-  std::vector<bool> leaf_;
+  std::vector<Region> regions_;  // by region id
 };
 
 // A leaf on its way to the instances that now keep it.
@@ -109,7 +116,8 @@ class Shard {
   // What the next queued step waits for ("the outcome of step 41 from
   // predictor 2"), or nullopt when it does not wait.
   std::optional<std::string> Blocker() const;
-  std::uint64_t next_step() const { return next_; }
+  // The lowest step not learnt yet (later ones may be).
+  std::uint64_t next_step() const { return queue_.empty() ? queued_ : queue_.front().step; }
   std::size_t queued() const { return queue_.size(); }
   const ShardLayout& layout() const { return layout_; }
   const Learner& learner() const { return learner_; }
@@ -129,39 +137,43 @@ class Shard {
     Owners left, right;
   };
   static const ShardLayout& Checked(const ShardLayout& layout);  // aborts if invalid
-  bool Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit);
-  // Locates SM(t) of a step, applying the known splits of the leaves it
-  // falls in that are not kept here; false (with what it waits for) while a
-  // step before it in such a leaf has no known outcome, which may be a split.
+  // Learns step x if what is known allows; else returns false and sets
+  // `leaf` to the leaf it waits in (later steps in it wait behind it).
+  bool Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit, RegionId& leaf);
+  // Locates SM(t), applying the known splits of the leaves it falls in that
+  // are not kept here; false while a step before it in such a leaf has no
+  // known outcome (it may be a split), or it falls in a leaf that waits.
   bool Settle(const Exemplar& x, RegionId& leaf);
+  ShardOutput Learn(const Exemplar& x, RegionId leaf);
+  // True once the outcome (and split) of every step before `step` is known.
+  bool Known(std::uint64_t step);
   void Apply(std::uint64_t split_step);
   bool Confirmed(std::uint64_t step) const;
   void Confirm(std::uint64_t step);
-  ShardOutput Learn(const Exemplar& x, RegionId leaf);
-  // True once the outcome (and split) of every step before `step` is known;
-  // the splits among them are then applied.
-  bool Known(std::uint64_t step);
-  void ApplySplitsBefore(std::uint64_t step);
   void MoveFrontier();
   void AdoptPending();
-  void Wait(std::string what) { blocker_ = std::move(what); }
+  // Applies the splits that make `id` a leaf of this instance's tree, where
+  // that is safe now; true if it is one.
+  bool MakeLeaf(RegionId id);
+  void Wait(std::string what) {
+    if (!blocker_) blocker_ = std::move(what);
+  }
   std::string OwnersText(RegionId id) const;
 
   ShardLayout layout_;
   Learner learner_;
   Ownership ownership_;
-  std::deque<Exemplar> queue_;
-  std::uint64_t next_ = 0;                     // the step of the next transition to learn
+  std::list<Exemplar> queue_;                  // not learnt yet, in step order
+  std::set<RegionId> waiting_;                 // during Advance: leaves with a step that waits
   std::uint64_t queued_ = 0;                   // the step of the next transition to queue
   std::uint64_t frontier_ = 0;                 // outcomes (and splits) known for every step below
   std::map<std::uint64_t, Outcome> outcomes_;  // known, at or above the frontier
   std::map<std::uint64_t, RegionId> foreign_;  // steps learnt elsewhere, above the frontier
-  std::map<RegionId, std::set<std::uint64_t>> unconfirmed_;  // by leaf: its steps learnt elsewhere
-                                                             // whose outcome is not known yet
+  std::map<RegionId, std::set<std::uint64_t>> unconfirmed_;  // by leaf: its steps learnt
+                                                             // elsewhere, outcome unknown
   std::map<std::uint64_t, KnownSplit> splits_;               // every split known, by step
-  std::set<std::uint64_t> unapplied_;           // the steps of known splits not applied yet
-  std::map<RegionId, std::uint64_t> split_of_;  // the parents of unapplied splits
-  std::map<RegionId, Handover> pending_;        // handovers for this instance, not yet adopted
+  std::map<RegionId, std::uint64_t> split_of_;  // parents of splits not in the tree yet
+  std::map<RegionId, Handover> pending_;        // handovers for this instance, not adopted
   std::optional<std::string> blocker_;
 };
 

@@ -194,8 +194,7 @@ TEST_F(ShardTest, ReplicasKeepEachExemplarTwiceAndAgreeOnOwners) {
   EXPECT_EQ(held, 2 * run_.steps.size());
   const Ownership& a = bus.shards_[0]->ownership();
   for (const auto& s : bus.shards_) {
-    for (RegionId id = 0; id < a.Loads().size() + 200; ++id)
-      EXPECT_EQ(s->ownership().of(id), a.of(id));
+    for (RegionId id = 0; id < a.regions() + 20; ++id) EXPECT_EQ(s->ownership().of(id), a.of(id));
   }
 }
 
