@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/file.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -70,10 +71,26 @@ std::string ServiceExe(const std::string& role) {
 }
 
 std::uint32_t TestDomain() {
+  // Tests run in parallel (ctest -j): a hash of the name could give two of
+  // them one domain. Each domain is claimed with a lock on a file of its own,
+  // held until the process ends; a taken one passes to the next.
+  static std::map<std::string, std::uint32_t> claimed;
+  const std::string name = TestName();
+  if (const auto it = claimed.find(name); it != claimed.end()) return it->second;
   const std::size_t h =
-      std::hash<std::string>{}(TestName()) ^
+      std::hash<std::string>{}(name) ^
       (static_cast<std::size_t>(static_cast<unsigned>(getpid())) * 0x9E3779B97F4A7C15ull);
-  return 100 + static_cast<std::uint32_t>(h % 130);
+  for (std::uint32_t i = 0; i < 130; ++i) {
+    const std::uint32_t d = 100 + static_cast<std::uint32_t>((h + i) % 130);
+    const std::string lock =
+        (std::filesystem::temp_directory_path() / ("iac-test-domain-" + std::to_string(d)))
+            .string();
+    const int fd = ::open(lock.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0666);
+    if (fd >= 0 && ::flock(fd, LOCK_EX | LOCK_NB) == 0) return claimed[name] = d;  // fd stays open
+    if (fd >= 0) ::close(fd);
+  }
+  ADD_FAILURE() << "no free DDS domain in [100, 230) for " << name;
+  return 100;
 }
 
 std::string TestRunId() {
