@@ -110,17 +110,15 @@ void Predictor::TakeTransitions() {
 
 void Predictor::TakePeers() {
   if (!sharded()) return;
-  auto checked = [&](auto& reader, TopicId topic, auto fn) { Take(reader, topic, fn); };
   // Splits before errors: an error that says "split" is known with its split.
-  checked(*peer_splits_, TopicId::kRegionSplit, [&](const iac_msgs_RegionSplit& m) {
+  Take(*peer_splits_, TopicId::kRegionSplit, [&](const iac_msgs_RegionSplit& m) {
     const SplitEvent s = dds::ToSplitEvent(m);
     dds::CheckSplitFits(s, *spec_);
     shard_->AddSplit(s, dds::LeftOwners(m), dds::RightOwners(m));
   });
-  checked(*peer_handovers_, TopicId::kRegionHandover, [&](const iac_msgs_RegionHandover& m) {
-    shard_->AddHandover(dds::ToHandover(m, *spec_));
-  });
-  checked(*peer_errors_, TopicId::kPredictionError, [&](const iac_msgs_PredictionError& m) {
+  Take(*peer_handovers_, TopicId::kRegionHandover,
+       [&](const iac_msgs_RegionHandover& m) { shard_->AddHandover(dds::ToHandover(m, *spec_)); });
+  Take(*peer_errors_, TopicId::kPredictionError, [&](const iac_msgs_PredictionError& m) {
     shard_->AddOutcome(m.step, m.region, m.caused_split);
   });
 }

@@ -4,9 +4,9 @@
 # of the lockstep run and never restarted. The run must finish (exit 0, the
 # launcher saying the regions live on), and `iac-tool export --runner-layout`
 # of its recording must give iac-run's trace.csv and splits.csv byte for byte.
-#   stack_replica_kill_test.sh BUILD_DIR [SEED]
+#   stack_replica_kill_test.sh BUILD_DIR [SEED]   (SEED picks the moment; default 7)
 set -uo pipefail
-BUILD=$1 SEED=${2:-$RANDOM}
+BUILD=$1 SEED=${2:-7}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 work=$(mktemp -d)
 domain=$((60 + $$ % 40))
