@@ -19,7 +19,7 @@ add_subdirectory(fuzz)
 
 # Integration tests of the DDS stack: the real service executables as child
 # processes, each test on a domain id of its own over the loopback XML.
-foreach(t lockstep_test dds_layer_test resume_test hang_test shard_stack_test)
+foreach(t lockstep_test dds_layer_test resume_test hang_test shard_stack_test hostile_test)
   iac_test(${t} SOURCES integration/${t}.cc integration/stack.cc LIBS iac_service iac_runner)
   add_dependencies(${t} iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder)
   target_compile_definitions(${t} PRIVATE

@@ -156,7 +156,8 @@ nlohmann::json ToJson(const iac_msgs_ServiceStatus& m) {
           {"progress_age", m.progress_age},
           {"pid", m.pid},
           {"message", View(m.message)},
-          {"waiting_for", View(m.waiting_for)}};
+          {"waiting_for", View(m.waiting_for)},
+          {"foreign", m.foreign}};
 }
 
 }  // namespace iac::dds

@@ -99,6 +99,9 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
       "--dds-config", o.dds_config,
       "Cyclone DDS XML (default: $CYCLONEDDS_URI if set, else " + DefaultDdsConfig() + ")");
   app.add_option("--name", o.name, "instance name in ServiceStatus (default: the role)");
+  app.add_flag("!--no-pinning", o.pinning,
+               "take samples from any writer of the run id, not only from the run's own "
+               "services (docs/topics.md; for a robot written without the client library)");
   app.add_option("--stack", o.stack,
                  "roles taking part in the run; writers wait for their readers "
                  "(world_bridge predictor assessor selector [recorder])")
@@ -185,12 +188,14 @@ Service::Service(Role role, const ServiceOptions& opts, const Experiment& config
       stack_(ParseStack(opts.stack)),
       name_(opts.name.empty() ? std::string(ToString(role)) : opts.name),
       run_id_(config.run_id),
+      writer_tag_(WriterTag(ToString(role), name_, run_id_)),
       participant_(static_cast<dds_domainid_t>(opts.domain)),
       waitset_(participant_),
       wake_guard_(participant_),
       listener_(&Service::OnDataAvailable, this),
+      pins_(participant_, run_id_, opts.predictors, !opts.pinning),
       status_topic_(MakeTopic<iac_msgs_ServiceStatus>(participant_)),
-      status_writer_(MakeWriter<iac_msgs_ServiceStatus>(participant_, status_topic_)),
+      status_writer_(AddWriter(status_topic_)),
       peer_reader_(AddReader(status_topic_)),
       watch_(Seconds(opts.patience), Seconds(1.5)) {
   const bool shard = role_ == Role::kPredictor && opts_.predictors > 1;
@@ -304,7 +309,8 @@ bool Service::WritersMatched() {
 void Service::TakeWorldSpec(Reader<iac_msgs_WorldSpec>& reader,
                             const std::optional<WorldSpec>& have, std::uint64_t have_steps,
                             const std::function<void(WorldSpec, std::uint64_t)>& first) {
-  reader.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t&) {
+  reader.TakeAll([&](const iac_msgs_WorldSpec& m, const dds_sample_info_t& info) {
+    if (!FromRun(reader, info, TopicId::kWorldSpec)) return;
     CountReceived();
     try {
       CheckRun(m.run_id, run_id_);
@@ -331,9 +337,31 @@ void Service::Refuse(TopicId topic, std::uint64_t step, const std::string& reaso
   }
 }
 
+WriterPins::Verdict Service::Judge(const ReaderBase& reader, const dds_sample_info_t& info,
+                                   TopicId topic) {
+  WriterPins::Verdict v = pins_.Check(reader, info.publication_handle, topic);
+  if (!v.run && v.first) {
+    message_ = std::string("refused ") + Info(topic).name + " from a foreign writer: " + v.reason;
+    spdlog::warn("{} (its samples are refused and counted)", message_);
+  }
+  return v;
+}
+
+bool Service::FromRun(const ReaderBase& reader, const dds_sample_info_t& info, TopicId topic) {
+  return Judge(reader, info, topic).run;
+}
+
+bool Service::StatusFromRun(const ReaderBase& reader, const dds_sample_info_t& info,
+                            const iac_msgs_ServiceStatus& m) {
+  if (View(m.run_id) != run_id_) return false;  // another run's heartbeat: not ours to judge
+  const WriterPins::Verdict v = Judge(reader, info, TopicId::kServiceStatus);
+  return v.run && (v.name.empty() || v.name == View(m.service));  // empty: --no-pinning
+}
+
 void Service::WatchPeers(Clock::time_point now) {
-  peer_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
-    if (View(m.run_id) == run_id_ && View(m.service) != name_) peers_.Heard(RoleOf(m), m.pid, now);
+  peer_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t& info) {
+    if (!StatusFromRun(peer_reader_, info, m)) return;
+    if (View(m.service) != name_) peers_.Heard(RoleOf(m), m.pid, now);
   });
   if (opts_.patience <= 0 || (state_ != State::kRunning && state_ != State::kWaiting)) {
     if (watch_.waiting()) {
@@ -383,6 +411,7 @@ void Service::PublishStatus() {
   m.received = received_;
   m.published = published_;
   m.refused = refused_;
+  m.foreign = pins_.foreign();
   m.progress_age = progress_age_;
   m.pid = static_cast<std::int32_t>(getpid());
   m.message = Str(message_);

@@ -20,6 +20,7 @@
 #include "common/config/config.h"
 #include "common/dds/convert.h"
 #include "common/dds/dds.h"
+#include "common/dds/pins.h"
 #include "common/dds/shard_wire.h"
 #include "common/dds/status.h"
 #include "common/dds/topics.h"
@@ -60,6 +61,8 @@ struct ServiceOptions {
   // one, instance K is named predictor-K, tags its readers so, and writers
   // wait for the readers of every instance.
   std::uint32_t predictors = 1;
+  // Take samples only from the run's own writers (pins.h); --no-pinning: any.
+  bool pinning = true;
   std::string log_level = "info";
 };
 
@@ -165,7 +168,8 @@ class Service {
   // for.
   template <class T, class Fn>
   void TakeChecked(Input<T>& in, TopicId topic, Fn fn) {
-    in.reader.TakeAll([&](const T& m, const dds_sample_info_t&) {
+    in.reader.TakeAll([&](const T& m, const dds_sample_info_t& info) {
+      if (!FromRun(in.reader, info, topic)) return;
       CountReceived();
       try {
         CheckRunId(m.run_id);
@@ -175,6 +179,20 @@ class Service {
       }
     });
   }
+  // A writer of T that declares this instance's writer tag (pins.h): the
+  // only kind of writer whose samples the other services take.
+  template <class T>
+  Writer<T> AddWriter(const Topic<T>& topic) {
+    return MakeWriter(participant_, topic, writer_tag_);
+  }
+  // Whether the sample `info` describes, taken by `reader` of `topic`, comes
+  // from a writer of this run (pins.h). A foreign one is counted, and its
+  // writer logged the first time, with the reason.
+  bool FromRun(const ReaderBase& reader, const dds_sample_info_t& info, TopicId topic);
+  // The same for a ServiceStatus sample `m`: its writer must also declare
+  // the instance the sample names.
+  bool StatusFromRun(const ReaderBase& reader, const dds_sample_info_t& info,
+                     const iac_msgs_ServiceStatus& m);
   // A reader of `topic` that wakes the service. With `ignore_own` it never
   // receives this service's own samples: needed for a topic the service
   // also writes, since a write delivered to a reader of the same participant
@@ -253,15 +271,20 @@ class Service {
   std::string name_;
   std::string reader_tag_;  // ReaderTag of this instance's readers
   std::string run_id_;
+  std::string writer_tag_;     // WriterTag of this instance's writers
   Participant participant_;    // first member: deleted last
   WaitSet waitset_;            // Run()'s timed wait, woken by wake_guard_
   GuardCondition wake_guard_;  // stop requests, failures in a listener, "done"
   Listener listener_;          // every reader's: calls Dispatch()
+  WriterPins pins_;            // whose samples are the run's
   Topic<iac_msgs_ServiceStatus> status_topic_;
   Writer<iac_msgs_ServiceStatus> status_writer_;
 
  private:
   bool WritersMatched();
+  // The pins' verdict on a sample, the first refusal of a writer logged.
+  WriterPins::Verdict Judge(const ReaderBase& reader, const dds_sample_info_t& info,
+                            TopicId topic);
   static void OnDataAvailable(dds_entity_t reader, void* self);
   // Polls under mu_ unless another thread holds it (that one polls again).
   void Dispatch() noexcept;

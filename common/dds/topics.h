@@ -21,6 +21,7 @@ inline constexpr std::string_view kPredictor = "predictor";
 inline constexpr std::string_view kAssessor = "assessor";
 inline constexpr std::string_view kSelector = "selector";
 inline constexpr std::string_view kRecorder = "recorder";
+inline constexpr std::string_view kTool = "tool";
 // The roles a lockstep run cannot do without.
 std::vector<std::string> DefaultStack();
 
@@ -44,6 +45,7 @@ struct TopicInfo {
   const char* name;                       // the DDS topic name
   const char* type;                       // the IDL type
   std::vector<std::string_view> readers;  // roles that subscribe to it
+  std::vector<std::string_view> writers;  // the only roles that may write it (pins.h)
 };
 
 const std::array<TopicInfo, kTopicCount>& TopicTable();
@@ -83,10 +85,14 @@ Topic<T> MakeTopic(const Participant& p) {
   return Topic<T>(p, Info(id).name, TopicQos(id));
 }
 
-// A writer of T with its topic's QoS.
+// A writer of T with its topic's QoS, declaring `tag` (WriterTag, pins.h) in
+// its user data; an empty tag declares none (its samples are foreign to every
+// service, docs/topics.md).
 template <class T>
-Writer<T> MakeWriter(const Participant& p, const Topic<T>& topic) {
-  return Writer<T>(p, topic, TopicQos(TopicTraits<T>::kId));
+Writer<T> MakeWriter(const Participant& p, const Topic<T>& topic, const std::string& tag = "") {
+  Qos q = TopicQos(TopicTraits<T>::kId);
+  if (!tag.empty()) q.UserData(tag);
+  return Writer<T>(p, topic, q);
 }
 
 // A reader of T with its topic's QoS, declaring `tag` (ReaderTag) in its user

@@ -21,7 +21,7 @@ Assessor::Assessor(const dds::ServiceOptions& opts, const Experiment& config)
       split_topic_(dds::MakeTopic<iac_msgs_RegionSplit>(participant_)),
       split_reader_(AddReader(split_topic_)),
       progress_topic_(dds::MakeTopic<iac_msgs_LearningProgress>(participant_)),
-      progress_writer_(dds::MakeWriter(participant_, progress_topic_)),
+      progress_writer_(AddWriter(progress_topic_)),
       assessor_(config.progress) {
   RequireReaders(progress_writer_, TopicId::kLearningProgress);
   Defer(progress_writer_);  // --batch-ms (free-running): many a packet
@@ -43,7 +43,8 @@ std::optional<dds::Awaited> Assessor::Awaiting() const {
 }
 
 void Assessor::TakeSplits() {
-  split_reader_.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t&) {
+  split_reader_.TakeAll([&](const iac_msgs_RegionSplit& m, const dds_sample_info_t& info) {
+    if (!FromRun(split_reader_, info, TopicId::kRegionSplit)) return;
     CountReceived();
     try {
       dds::CheckRun(m.run_id, run_id_);
@@ -65,7 +66,8 @@ void Assessor::TakeSplits() {
 }
 
 void Assessor::TakeErrors() {
-  error_reader_.TakeAll([&](const iac_msgs_PredictionError& m, const dds_sample_info_t&) {
+  error_reader_.TakeAll([&](const iac_msgs_PredictionError& m, const dds_sample_info_t& info) {
+    if (!FromRun(error_reader_, info, TopicId::kPredictionError)) return;
     CountReceived();
     try {
       dds::CheckRun(m.run_id, run_id_);

@@ -18,13 +18,13 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
       transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
       transition_reader_(AddReader(transition_topic_)),
       error_topic_(dds::MakeTopic<iac_msgs_PredictionError>(participant_)),
-      error_writer_(dds::MakeWriter(participant_, error_topic_)),
+      error_writer_(AddWriter(error_topic_)),
       split_topic_(dds::MakeTopic<iac_msgs_RegionSplit>(participant_)),
-      split_writer_(dds::MakeWriter(participant_, split_topic_)),
+      split_writer_(AddWriter(split_topic_)),
       stats_topic_(dds::MakeTopic<iac_msgs_RegionStats>(participant_)),
-      stats_writer_(dds::MakeWriter(participant_, stats_topic_)),
+      stats_writer_(AddWriter(stats_topic_)),
       handover_topic_(dds::MakeTopic<iac_msgs_RegionHandover>(participant_)),
-      handover_writer_(dds::MakeWriter(participant_, handover_topic_)) {
+      handover_writer_(AddWriter(handover_topic_)) {
   if (const auto e = Invalid(layout)) throw ConfigError(e->field, e->reason);
   if (layout.count != opts.predictors) {
     throw ConfigError("shard", "a layout of " + std::to_string(layout.count) +
@@ -90,7 +90,8 @@ void Predictor::TakeSpec() {
 
 template <class T, class Fn>
 void Predictor::Take(dds::Reader<T>& reader, TopicId topic, Fn fn) {
-  reader.TakeAll([&](const T& m, const dds_sample_info_t&) {
+  reader.TakeAll([&](const T& m, const dds_sample_info_t& info) {
+    if (!FromRun(reader, info, topic)) return;
     CountReceived();
     try {
       dds::CheckRun(m.run_id, run_id_);

@@ -214,6 +214,10 @@ Recorder::~Recorder() {
   spdlog::info("recorded {} samples in {} file(s): {}", c.samples, c.files, per);
   spdlog::info("missed samples: {} (sequence gaps {}, queue full {}, lost in DDS {})", c.missed,
                c.sequence_gaps, c.queue_dropped, c.dds_lost);
+  if (c.foreign > 0) {
+    spdlog::warn("refused {} samples of writers not of the run (not recorded, not missed)",
+                 c.foreign);
+  }
 }
 
 RecorderCounts Recorder::counts() const {
@@ -222,6 +226,7 @@ RecorderCounts Recorder::counts() const {
   c.queue_dropped = dropped_.load();
   c.dds_lost = dds_lost_.load();
   c.missed = c.sequence_gaps + c.queue_dropped + c.dds_lost;
+  c.foreign = pins_.foreign();
   return c;
 }
 
@@ -280,6 +285,9 @@ bool Recorder::TakeTopic(std::uint32_t ti, Batch& b) {
   // Every sample of one take was received by then: one clock reading a take.
   const std::int64_t recv = NowNs();
   t.reader->TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
+    // Samples of writers not of the run are neither recorded nor sequence
+    // checked: they are counted as foreign (ddsperf's topic is not pinned).
+    if (t.raw.id && !FromRun(*t.reader, info, *t.raw.id)) return;
     const std::uint32_t writer = WriterId(t, info.publication_handle, b);
     if (t.record) {
       b.items.push_back({ti, writer, static_cast<std::uint32_t>(b.bytes.size()),
@@ -437,6 +445,7 @@ void Recorder::CloseFile() {
   m.metadata["sequence_gaps"] = std::to_string(c.sequence_gaps);
   m.metadata["queue_dropped"] = std::to_string(c.queue_dropped);
   m.metadata["dds_lost"] = std::to_string(c.dds_lost);
+  m.metadata["foreign_samples"] = std::to_string(c.foreign);
   m.metadata["file_index"] = std::to_string(file_index_);
   for (const auto& [topic, n] : c.gaps_by_topic) m.metadata["gaps." + topic] = std::to_string(n);
   mcap_->WriteMetadata(m);

@@ -62,6 +62,7 @@ struct RecorderCounts {
   std::uint64_t dds_lost = 0;       // Cyclone's sample lost + rejected
   std::map<std::string, std::uint64_t> gaps_by_topic;
   std::uint64_t files = 0;
+  std::uint64_t foreign = 0;  // refused: writers not of the run (never missed)
 };
 
 class Recorder final : public dds::Service {

@@ -26,7 +26,7 @@ Selector::Selector(const dds::ServiceOptions& opts, const Experiment& config, Mo
       progress_in_(Subscribe<iac_msgs_LearningProgress>()),
       stats_in_(Subscribe<iac_msgs_RegionStats>()),
       command_topic_(dds::MakeTopic<iac_msgs_MotorCommand>(participant_)),
-      command_writer_(dds::MakeWriter(participant_, command_topic_)),
+      command_writer_(AddWriter(command_topic_)),
       status_reader_(AddReader(status_topic_)) {
   RequireReaders(command_writer_, TopicId::kMotorCommand);
 }
@@ -74,9 +74,9 @@ void Selector::TakeSpec() {
 }
 
 void Selector::TakeStatus() {
-  status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
-    if (started_ || dds::View(m.run_id) != run_id_ || dds::RoleOf(m) != dds::Role::kWorldBridge)
-      return;
+  status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t& info) {
+    if (!StatusFromRun(status_reader_, info, m)) return;
+    if (started_ || dds::RoleOf(m) != dds::Role::kWorldBridge) return;
     const dds::State state = dds::StateOf(m);
     // The world's step is the command it waits for once the run is on.
     if (state == dds::State::kRunning || state == dds::State::kWaiting ||

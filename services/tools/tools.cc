@@ -218,7 +218,11 @@ std::string MissedLine(const std::optional<mcap::KeyValueMap>& rec) {
   }
   auto get = [&](const char* k) { return rec->count(k) ? rec->at(k) : std::string("?"); };
   return "missed samples: " + get("missed_samples") + " (sequence gaps " + get("sequence_gaps") +
-         ", queue full " + get("queue_dropped") + ", lost in DDS " + get("dds_lost") + ")\n";
+         ", queue full " + get("queue_dropped") + ", lost in DDS " + get("dds_lost") + ")\n" +
+         (rec->count("foreign_samples") && rec->at("foreign_samples") != "0"
+              ? "foreign samples refused (writers not of the run; not recorded): " +
+                    rec->at("foreign_samples") + "\n"
+              : "");
 }
 
 }  // namespace
@@ -535,14 +539,20 @@ struct ReplayWriter {
 };
 using ReplayWriters = std::map<std::uint16_t, ReplayWriter>;  // by channel id
 
-// A writer for each channel of a stack topic that the filter keeps.
-ReplayWriters OpenWriters(dds::Participant& p, mcap::McapReader& r, const Filter& f) {
+// A writer for each channel of a stack topic that the filter keeps. Each
+// declares the writer tag of the topic's writing role in run `run` (pins.h),
+// so that the services of that run take what it replays.
+ReplayWriters OpenWriters(dds::Participant& p, mcap::McapReader& r, const Filter& f,
+                          const std::string& run) {
   ReplayWriters outs;
   for (const auto& [id, ch] : r.channels()) {
     const dds::RawTopic* t = dds::FindStackTopic(ch.topic);
     if (!t || !f.Keeps(ch.topic)) continue;
     ReplayWriter x{t, std::make_unique<dds::RawTopicEntity>(p, *t, dds::TopicQos(*t->id)), nullptr};
-    x.writer = std::make_unique<dds::RawWriter>(p, *x.topic, dds::TopicQos(*t->id));
+    dds::Qos qos = dds::TopicQos(*t->id);
+    const std::string_view role = dds::Info(*t->id).writers.front();
+    qos.UserData(dds::WriterTag(role, role, run));
+    x.writer = std::make_unique<dds::RawWriter>(p, *x.topic, qos);
     outs.emplace(id, std::move(x));
   }
   return outs;
@@ -660,7 +670,12 @@ int Replay(const std::string& file, const ReplayOptions& o, std::ostream& out) {
   return WithReader(file, [&](mcap::McapReader& r) -> int {
     UseDds(o.live);
     dds::Participant p(static_cast<dds_domainid_t>(o.live.domain));
-    const ReplayWriters outs = OpenWriters(p, r, o.filter);
+    std::string run = o.run_id;
+    if (run.empty()) {
+      const auto rec = RecorderRecord(r.Info());
+      if (rec && rec->count("run_id")) run = rec->at("run_id");
+    }
+    const ReplayWriters outs = OpenWriters(p, r, o.filter, run);
     if (outs.empty()) {
       Err("error: no topic of " + file + " to replay (after the filters)");
       return 1;

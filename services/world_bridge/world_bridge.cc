@@ -21,11 +21,11 @@ WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& conf
       world_(std::move(world)),
       steps_(config.steps),
       spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
-      spec_writer_(dds::MakeWriter(participant_, spec_topic_)),
+      spec_writer_(AddWriter(spec_topic_)),
       sensor_topic_(dds::MakeTopic<iac_msgs_SensorState>(participant_)),
-      sensor_writer_(dds::MakeWriter(participant_, sensor_topic_)),
+      sensor_writer_(AddWriter(sensor_topic_)),
       transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
-      transition_writer_(dds::MakeWriter(participant_, transition_topic_)),
+      transition_writer_(AddWriter(transition_topic_)),
       command_topic_(dds::MakeTopic<iac_msgs_MotorCommand>(participant_)),
       command_reader_(AddReader(command_topic_)),
       status_reader_(AddReader(status_topic_)) {
@@ -52,8 +52,8 @@ void WorldBridge::Poll() {
 }
 
 void WorldBridge::TakeStatus() {
-  status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t&) {
-    if (dds::View(m.run_id) != run_id_) return;  // another run's heartbeat
+  status_reader_.TakeAll([&](const iac_msgs_ServiceStatus& m, const dds_sample_info_t& info) {
+    if (!StatusFromRun(status_reader_, info, m)) return;  // another run's, or a stranger's
     const dds::Role role = dds::RoleOf(m);
     peer_state_[role] = dds::StateOf(m);
     auto [pid, fresh] = peer_pid_.try_emplace(std::string(dds::View(m.service)), m.pid);
@@ -166,7 +166,8 @@ std::optional<dds::Awaited> WorldBridge::Awaiting() const {
 }
 
 void WorldBridge::TakeCommands() {
-  command_reader_.TakeAll([&](const iac_msgs_MotorCommand& m, const dds_sample_info_t&) {
+  command_reader_.TakeAll([&](const iac_msgs_MotorCommand& m, const dds_sample_info_t& info) {
+    if (!FromRun(command_reader_, info, TopicId::kMotorCommand)) return;
     CountReceived();
     try {
       CheckCommand(m);

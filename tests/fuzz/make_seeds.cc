@@ -101,7 +101,8 @@ Samples::Samples() {
             0,
             1234,
             dds::Str(message),
-            dds::Str(peer)};
+            dds::Str(peer),
+            3};
   all = {{TopicId::kWorldSpec, {"toy", &toy_spec.get()}},
          {TopicId::kWorldSpec, {"playground", &play_spec.get()}},
          {TopicId::kSensorState, {"", &sensor}},

@@ -219,7 +219,14 @@ TEST_F(StackTest, MalformedSamplesAreRefusedCountedAndChangeNothing) {
   const std::string& run = config_.run_id;
 
   stack_ = std::make_unique<Stack>(dir_, config_, domain_);
-  stack_->StartAll(0.3);
+  // Without pinning, so that the validators behind it see the samples (the
+  // pinning itself: hostile_test).
+  const std::vector<std::string> open = {"--no-pinning"};
+  stack_->StartAll(0.3, {{"world_bridge", open},
+                         {"predictor", open},
+                         {"assessor", open},
+                         {"selector", open},
+                         {"recorder", open}});
 
   dds::Participant injector(static_cast<dds_domainid_t>(domain_));
   auto command_topic = dds::MakeTopic<iac_msgs_MotorCommand>(injector);

@@ -79,7 +79,7 @@ TEST_F(ResumeTest, ResumesARunWithStaleProgress) {
 
 void ResumeTest::KillSelectorAndResume() {
   // Tests that a selector killed with SIGKILL in the middle of a lockstep
-  // run, and started again with the same flags 0.3 s later, resumes the run
+  // run, and started again with the same flags 2.5 s later, resumes the run
   // where the world waits, and that the whole run still equals the
   // in-process run of the seed: the same actions, exemplars, errors,
   // progress and splits. The world, the predictor and the assessor keep
@@ -123,8 +123,10 @@ void ResumeTest::KillSelectorAndResume() {
   ASSERT_TRUE(stack_->at("selector").Wait(5s));
   EXPECT_EQ(stack_->at("selector").exit_code(), 128 + SIGKILL);
 
-  // Gone for 0.3 s: the others keep waiting.
-  std::this_thread::sleep_for(300ms);
+  // Gone for 2.5 s: the others keep waiting. (Until the old selector's
+  // lease has run out, 2 s on the loopback XML, the others would refuse a
+  // new one as a second selector: docs/topics.md, "Writer tags and pinning".)
+  std::this_thread::sleep_for(2500ms);
   take();
   const std::uint64_t killed_after = last_command;
   for (const char* role : {"world_bridge", "predictor", "assessor", "recorder"}) {

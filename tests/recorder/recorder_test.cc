@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "common/dds/convert.h"
+#include "common/dds/pins.h"
 #include "common/dds/raw.h"
 #include "common/dds/topics.h"
 #include "common/mcap/reader.h"
@@ -24,12 +25,15 @@ namespace {
 using namespace std::chrono_literals;
 
 struct Publisher {
-  explicit Publisher(std::uint32_t domain)
+  // Its writers declare the tags of run `run` (pins.h), as a world bridge
+  // and a tool would.
+  Publisher(std::uint32_t domain, const std::string& run)
       : p(static_cast<dds_domainid_t>(domain)),
         transition_topic(dds::MakeTopic<iac_msgs_Transition>(p)),
         status_topic(dds::MakeTopic<iac_msgs_ServiceStatus>(p)),
-        transitions(dds::MakeWriter(p, transition_topic)),
-        status(dds::MakeWriter(p, status_topic)) {}
+        transitions(dds::MakeWriter(p, transition_topic,
+                                    dds::WriterTag("world_bridge", "world_bridge", run))),
+        status(dds::MakeWriter(p, status_topic, dds::WriterTag("tool", "tester", run))) {}
   void Transition(std::uint64_t step, const std::string& run) {
     std::vector<float> sm = {0.1f, 0.2f, 0.3f, static_cast<float>(step)}, next = {0.5f};
     iac_msgs_Transition m{};
@@ -101,7 +105,7 @@ TEST(RecorderTest, CountsEverySampleMissingFromAWritersSequence) {
   const std::uint32_t domain = TestDomain();
   const std::string run = TestRunId();
   auto rec = StartRecorder(dir, domain, run);
-  Publisher pub(domain);
+  Publisher pub(domain, run);
   ASSERT_TRUE(pub.WaitMatched(20s)) << ReadFile(rec->log());
   // The heartbeats are best-effort: the writer matching the recorder's
   // reader does not mean that reader has matched the writer yet. Heartbeat 1
@@ -210,7 +214,7 @@ std::uint64_t MessagesBefore(const std::string& bytes, std::size_t cut) {
 void RecordSteps(const std::filesystem::path& dir, std::uint32_t domain, const std::string& run,
                  std::uint64_t from, std::uint64_t to) {
   auto rec = StartRecorder(dir, domain, run);
-  Publisher pub(domain);
+  Publisher pub(domain, run);
   ASSERT_TRUE(pub.WaitMatched(20s)) << ReadFile(rec->log());
   for (std::uint64_t s = from; s < to; ++s) pub.Transition(s, run);
   std::this_thread::sleep_for(500ms);
@@ -247,7 +251,7 @@ TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsT
   const std::uint32_t domain = TestDomain();
   const std::string run = TestRunId();
   auto rec = StartRecorder(dir, domain, run, {"--chunk-kib", "4", "--flush-seconds", "0.2"});
-  Publisher pub(domain);
+  Publisher pub(domain, run);
   ASSERT_TRUE(pub.WaitMatched(20s)) << ReadFile(rec->log());
   constexpr std::uint64_t kSteps = 2000;
   for (std::uint64_t s = 0; s < kSteps; ++s) pub.Transition(s, run);
@@ -295,7 +299,7 @@ TEST(RecorderTest, ToolNamesTheDamageOfACorruptRecordingAndNeverCrashes) {
   const std::uint32_t domain = TestDomain();
   const std::string run = TestRunId();
   auto rec = StartRecorder(dir, domain, run, {"--chunk-kib", "2", "--compression", "none"});
-  Publisher pub(domain);
+  Publisher pub(domain, run);
   ASSERT_TRUE(pub.WaitMatched(20s)) << ReadFile(rec->log());
   for (std::uint64_t s = 0; s < 400; ++s) pub.Transition(s, run);
   std::this_thread::sleep_for(500ms);
