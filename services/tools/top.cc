@@ -47,7 +47,7 @@ struct View {
       progress;  // latest per region (strings not kept)
   struct Service {
     std::string role, state, message;
-    std::uint64_t step = 0, received = 0, published = 0, refused = 0;
+    std::uint64_t step = 0, received = 0, published = 0, refused = 0, foreign = 0;
     Clock::time_point seen;
   };
   std::map<std::string, Service> services;
@@ -103,6 +103,7 @@ struct View {
     s.received = m.received;
     s.published = m.published;
     s.refused = m.refused;
+    s.foreign = m.foreign;
     s.seen = t;
   }
 };
@@ -209,6 +210,7 @@ json Services(const View& v, Clock::time_point now) {
                    {"received", s.received},
                    {"published", s.published},
                    {"refused", s.refused},
+                   {"foreign", s.foreign},
                    {"heartbeat_age_s", age},
                    {"healthy", s.state != "failed" && age < 3.0},
                    {"message", s.message}});
@@ -258,16 +260,17 @@ std::string Text(const json& j) {
     o << line;
   }
   o << "\nservices\n  name            role          state     step      recv      sent  refused  "
-       "health\n";
+       "foreign  health\n";
   for (const auto& s : j["services"]) {
     char line[256];
-    std::snprintf(line, sizeof line, "  %-15s %-13s %-8s %6llu %9llu %9llu %8llu  %s\n",
+    std::snprintf(line, sizeof line, "  %-15s %-13s %-8s %6llu %9llu %9llu %8llu %8llu  %s\n",
                   s["service"].get<std::string>().c_str(), s["role"].get<std::string>().c_str(),
                   s["state"].get<std::string>().c_str(),
                   static_cast<unsigned long long>(s["step"].get<std::uint64_t>()),
                   static_cast<unsigned long long>(s["received"].get<std::uint64_t>()),
                   static_cast<unsigned long long>(s["published"].get<std::uint64_t>()),
                   static_cast<unsigned long long>(s["refused"].get<std::uint64_t>()),
+                  static_cast<unsigned long long>(s["foreign"].get<std::uint64_t>()),
                   s["healthy"].get<bool>() ? "ok" : "STALE/FAILED");
     o << line;
   }
