@@ -10,6 +10,10 @@ foreach(svc world_bridge predictor assessor selector recorder)
   target_link_libraries(${exe} PRIVATE iac_svc_${svc} iac_warnings)
 endforeach()
 target_link_libraries(iac_svc_world_bridge PUBLIC iac_worlds)
+# A restarted service rebuilds its state from the recording (docs/distribution.md).
+add_library(iac_recovery recovery/recorded.cc)
+target_link_libraries(iac_recovery PUBLIC iac_dds_raw iac_mcap PRIVATE iac_warnings)
+target_link_libraries(iac_svc_predictor PUBLIC iac_recovery)
 target_sources(iac_svc_selector PRIVATE selector/resume.cc)
 
 # The recorder writes MCAP from serialized samples; it also knows ddsperf's

@@ -99,6 +99,10 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
       "--dds-config", o.dds_config,
       "Cyclone DDS XML (default: $CYCLONEDDS_URI if set, else " + DefaultDdsConfig() + ")");
   app.add_option("--name", o.name, "instance name in ServiceStatus (default: the role)");
+  app.add_option("--recover-from", o.recover_from,
+                 "a restarted predictor, assessor or world bridge: rebuild the run so far from "
+                 "this recording (docs/distribution.md)")
+      ->check(CLI::ExistingFile);
   app.add_flag("!--no-pinning", o.pinning,
                "take samples from any writer of the run id, not only from the run's own "
                "services (docs/topics.md; for a robot written without the client library)");

@@ -63,6 +63,9 @@ struct ServiceOptions {
   std::uint32_t predictors = 1;
   // Take samples only from the run's own writers (pins.h); --no-pinning: any.
   bool pinning = true;
+  // A restarted service: the recording to rebuild its state from
+  // (docs/distribution.md, "Restart from the recording").
+  std::string recover_from;
   std::string log_level = "info";
 };
 

@@ -5,10 +5,17 @@
 #include "common/config/config.h"
 #include "common/dds/convert.h"
 #include "common/dds/shard_wire.h"
+#include "services/recovery/recorded.h"
 
 namespace iac::svc {
 
 using dds::TopicId;
+
+namespace {
+// Outputs of the last recorded steps published again after a recovery: the
+// recorder may hold a sample a peer missed. Peers drop equal copies.
+constexpr std::uint64_t kRepublish = 64;
+}  // namespace
 
 Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout)
     : Service(dds::Role::kPredictor, opts, config),
@@ -30,6 +37,10 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
     throw ConfigError("shard", "a layout of " + std::to_string(layout.count) +
                                    " instances in a run of --predictors " +
                                    std::to_string(opts.predictors));
+  }
+  if (!opts.recover_from.empty() && sharded()) {
+    throw ConfigError("recover-from", "a sharded predictor recovers from its replicas, not yet "
+                                      "from the recording (docs/distribution.md)");
   }
   if (sharded()) {
     // Only the other instances' samples (the shard knows its own).
@@ -53,6 +64,11 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
 void Predictor::Poll() {
   TakeSpec();
   if (!shard_) return;  // the peers' samples wait in their readers
+  if (!pending_.empty()) {
+    if (state() == dds::State::kStarting) return;  // the transitions wait in their reader
+    for (const ShardOutput& out : pending_) Publish(out);
+    pending_.clear();
+  }
   TakeTransitions();
   TakePeers();
   shard_->Advance([&](const ShardOutput& out) { Publish(out); });
@@ -85,7 +101,45 @@ void Predictor::TakeSpec() {
         "world spec '{}': SM has {} dimensions; learning {} steps as instance {} of {} ({} "
         "replica(s) a region)",
         spec_->name, spec_->sm_dim(), steps_, layout_.index, layout_.count, layout_.replicas);
+    if (!opts_.recover_from.empty()) Recover();
   });
+}
+
+void Predictor::Recover() {
+  using namespace std::chrono_literals;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
+  const std::uint64_t n = RecordedRun::Contiguous(run.transitions);
+  if (n != run.transitions.size()) {
+    throw std::runtime_error(opts_.recover_from + " lacks the transition of step " +
+                             std::to_string(n) + " (the recorder missed it): cannot recover");
+  }
+  for (const auto& [step, t] : run.transitions) {
+    shard_->AddTransition(step, t.sm, t.s_next);
+  }
+  const std::uint64_t known = run.errors.empty() ? 0 : run.errors.rbegin()->first + 1;
+  const std::uint64_t from = known > kRepublish ? known - kRepublish : 0;
+  std::uint64_t checked = 0;
+  shard_->Advance([&](const ShardOutput& out) {
+    const LearnResult& r = out.result;
+    const auto it = run.errors.find(out.outcome.step);
+    if (it != run.errors.end()) {
+      const RecordedError& e = it->second;
+      if (e.region != r.region || e.error != r.error || e.progress != r.progress ||
+          e.mean_error != r.mean_error || e.caused_split != r.split.has_value()) {
+        throw std::runtime_error("recovery diverged at step " + std::to_string(out.outcome.step) +
+                                 ": the relearnt error differs from the recorded one");
+      }
+      ++checked;
+    }
+    if (out.outcome.step >= from) pending_.push_back(out);
+  });
+  set_step(shard_->next_step());
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  spdlog::info(
+      "recovered from {} in {:.2f} s: relearnt {} transitions, {} errors equal the recorded "
+      "ones; publishing again from step {} ({} steps)",
+      opts_.recover_from, secs, n, checked, from, pending_.size());
 }
 
 template <class T, class Fn>

@@ -40,6 +40,10 @@ class Predictor final : public dds::Service {
   void TakeSpec();
   void TakeTransitions();
   void TakePeers();
+  // --recover-from: relearns the run so far from the recording (checking
+  // each error against the recorded one) and keeps the outputs of its last
+  // kRepublish recorded steps, and of any later one, to publish once ready.
+  void Recover();
   void Publish(const ShardOutput& out);
   void PublishStats(const ShardOutput& out, std::size_t i, std::uint32_t step_samples);
   bool sharded() const { return layout_.count > 1; }
@@ -65,6 +69,7 @@ class Predictor final : public dds::Service {
   std::optional<WorldSpec> spec_;
   std::unique_ptr<Shard> shard_;
   std::uint64_t steps_ = 0;  // steps the world will make (0: unbounded)
+  std::vector<ShardOutput> pending_;  // recovered outputs, published once ready
 };
 
 }  // namespace iac::svc

@@ -1,0 +1,92 @@
+#include "services/recovery/recorded.h"
+
+#include <spdlog/spdlog.h>
+
+#include <stdexcept>
+#include <thread>
+#include <tuple>
+
+#include "common/dds/convert.h"
+#include "common/dds/raw.h"
+#include "common/mcap/reader.h"
+
+namespace iac::svc {
+namespace {
+
+template <class Seq>
+auto Copy(const Seq& s) {
+  using V = std::remove_cv_t<std::remove_pointer_t<decltype(s._buffer)>>;
+  return std::vector<V>(s._buffer, s._buffer + s._length);
+}
+
+// Keeps `v` for `step` in `m`, or checks it equals the one kept.
+template <class M, class V>
+void Keep(M& m, std::uint64_t step, V v, const char* what, const std::filesystem::path& path) {
+  const auto [it, fresh] = m.emplace(step, std::move(v));
+  if (!fresh && !(it->second == v)) {
+    throw std::runtime_error(path.string() + ": two different " + what + " samples of step " +
+                             std::to_string(step));
+  }
+}
+
+}  // namespace
+
+RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string& run_id) {
+  RecordedRun run;
+  try {
+    mcap::McapReader r = mcap::McapReader::Open(path);
+    const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
+      const std::string& topic = v.channel->topic;
+      if (topic == "iac/transition") {
+        dds::DecodedSample d(&iac_msgs_Transition_desc, v.message.data);
+        const auto& m = d.as<iac_msgs_Transition>();
+        if (dds::View(m.run_id) != run_id) return true;
+        Keep(run.transitions, m.step, RecordedTransition{Copy(m.sm), Copy(m.s_next)},
+             "transition", path);
+      } else if (topic == "iac/prediction_error") {
+        dds::DecodedSample d(&iac_msgs_PredictionError_desc, v.message.data);
+        const auto& m = d.as<iac_msgs_PredictionError>();
+        if (dds::View(m.run_id) != run_id) return true;
+        Keep(run.errors, m.step,
+             RecordedError{m.region, m.error, m.progress, m.mean_error, m.caused_split}, "error",
+             path);
+      } else if (topic == "iac/motor_command") {
+        dds::DecodedSample d(&iac_msgs_MotorCommand_desc, v.message.data);
+        const auto& m = d.as<iac_msgs_MotorCommand>();
+        if (dds::View(m.run_id) != run_id) return true;
+        Keep(run.commands, m.step,
+             RecordedCommand{Copy(m.values), m.policy_draws, Copy(m.policy_visits)}, "command",
+             path);
+      } else {
+        return true;
+      }
+      ++run.messages;
+      return true;
+    });
+    run.scan_end = st.complete() ? "complete" : st.reason;
+  } catch (const std::exception& e) {
+    throw std::runtime_error("cannot recover from " + path.string() + ": " + e.what());
+  }
+  return run;
+}
+
+RecordedRun ReadSettledRun(const std::filesystem::path& path, const std::string& run_id,
+                           std::chrono::milliseconds settle, std::chrono::milliseconds deadline) {
+  const auto end = std::chrono::steady_clock::now() + deadline;
+  RecordedRun last = ReadRecordedRun(path, run_id);
+  for (;;) {
+    std::this_thread::sleep_for(settle);
+    RecordedRun now = ReadRecordedRun(path, run_id);
+    const auto size = [](const RecordedRun& r) {
+      return std::make_tuple(r.transitions.size(), r.errors.size(), r.commands.size());
+    };
+    if (size(now) == size(last)) return now;
+    if (std::chrono::steady_clock::now() >= end) {
+      throw std::runtime_error("the recording " + path.string() +
+                               " is still growing: it does not hold the run's state yet");
+    }
+    last = std::move(now);
+  }
+}
+
+}  // namespace iac::svc

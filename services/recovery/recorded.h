@@ -1,0 +1,64 @@
+// What a recording holds of one run, for a service that restarts in the
+// middle of it (docs/distribution.md, "Restart from the recording"): the
+// transitions, errors, splits and commands already recorded, decoded and
+// copied, each once by step (repeats of a step, e.g. from a replica or a
+// service that was restarted before, must be equal).
+#pragma once
+
+#include <chrono>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "common/iac/partition.h"
+
+namespace iac::svc {
+
+struct RecordedTransition {
+  std::vector<float> sm, s_next;
+  bool operator==(const RecordedTransition&) const = default;
+};
+struct RecordedError {
+  RegionId region = 0;
+  double error = 0, progress = 0, mean_error = 0;
+  bool caused_split = false;
+  bool operator==(const RecordedError&) const = default;
+};
+struct RecordedCommand {
+  std::vector<float> values;
+  std::uint64_t policy_draws = 0;
+  std::vector<std::uint64_t> policy_visits;
+  bool operator==(const RecordedCommand&) const = default;
+};
+
+struct RecordedRun {
+  std::map<std::uint64_t, RecordedTransition> transitions;  // by step
+  std::map<std::uint64_t, RecordedError> errors;
+  std::map<std::uint64_t, RecordedCommand> commands;
+  std::uint64_t messages = 0;  // of the run, read
+  std::string scan_end;        // how the scan ended (a file still being written ends cut)
+
+  // The steps 0, 1, ... that `m` holds without a gap: the first one missing.
+  template <class M>
+  static std::uint64_t Contiguous(const M& m) {
+    std::uint64_t n = 0;
+    while (m.count(n)) ++n;
+    return n;
+  }
+};
+
+// Reads the run `run_id` from the recording `path` (MCAP, possibly still
+// being written: everything up to its last complete chunk). Throws
+// std::runtime_error naming the file for an unreadable one, and naming the
+// step for two different samples of one step.
+RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string& run_id);
+
+// Reads it again every `settle` until two reads agree on what they hold (the
+// recorder flushes once a second while heartbeats come in), for at most
+// `deadline`. Throws std::runtime_error if it never settles.
+RecordedRun ReadSettledRun(const std::filesystem::path& path, const std::string& run_id,
+                           std::chrono::milliseconds settle, std::chrono::milliseconds deadline);
+
+}  // namespace iac::svc
