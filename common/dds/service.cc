@@ -59,6 +59,25 @@ std::vector<Role> ParseStack(const std::vector<std::string>& stack) {
   return roles;
 }
 
+// "file://ABS" for each of the comma-separated paths, joined by commas;
+// throws std::runtime_error naming a path that does not exist.
+std::string FileUris(const std::string& paths) {
+  std::string uris;
+  std::size_t from = 0;
+  while (from <= paths.size()) {
+    const std::size_t comma = std::min(paths.find(',', from), paths.size());
+    const std::string path = paths.substr(from, comma - from);
+    if (path.empty() || !std::filesystem::exists(path)) {
+      throw std::runtime_error("Cyclone DDS config '" + path + "' (of '" + paths +
+                               "') does not exist");
+    }
+    if (!uris.empty()) uris += ",";
+    uris += "file://" + std::filesystem::absolute(path).string();
+    from = comma + 1;
+  }
+  return uris;
+}
+
 }  // namespace
 
 std::string DefaultDdsConfig() { return IAC_DEFAULT_DDS_CONFIG; }
@@ -76,10 +95,7 @@ void ConfigureCyclone(const std::string& xml_path, bool force) {
   if (!force && set != nullptr) {
     uri = set;
   } else {
-    if (!std::filesystem::exists(xml_path)) {
-      throw std::runtime_error("Cyclone DDS config '" + xml_path + "' does not exist");
-    }
-    uri = "file://" + std::filesystem::absolute(xml_path).string();
+    uri = FileUris(xml_path);
   }
   if (uri.find(DispatchDdsConfig()) == std::string::npos) uri += "," + DispatchDdsConfig();
   if (setenv("CYCLONEDDS_URI", uri.c_str(), 1) != 0) {
@@ -95,9 +111,10 @@ void AddServiceOptions(CLI::App& app, ServiceOptions& o) {
   app.add_option("--domain", o.domain, "DDS domain id")->capture_default_str();
   app.add_option("--run-id", o.run_id,
                  "run id carried by every sample (default: the config's, or 'run')");
-  app.add_option(
-      "--dds-config", o.dds_config,
-      "Cyclone DDS XML (default: $CYCLONEDDS_URI if set, else " + DefaultDdsConfig() + ")");
+  app.add_option("--dds-config", o.dds_config,
+                 "Cyclone DDS XML, or several separated by commas, merged in order (default: "
+                 "$CYCLONEDDS_URI if set, else " +
+                     DefaultDdsConfig() + ")");
   app.add_option("--name", o.name, "instance name in ServiceStatus (default: the role)");
   app.add_option("--stack", o.stack,
                  "roles taking part in the run; writers wait for their readers "

@@ -37,10 +37,12 @@ std::string DefaultDdsConfig();
 const std::string& DispatchDdsConfig();
 
 // Points CYCLONEDDS_URI at `xml_path`: always when `force`, otherwise only if
-// it is unset (so an operator's own setting wins). Either way it then appends
-// DispatchDdsConfig() (Cyclone merges a comma-separated list, later entries
-// winning), once. Throws std::runtime_error if the file is missing. Call
-// before the first DDS entity is created.
+// it is unset (so an operator's own setting wins). `xml_path` may list several
+// files separated by commas (the loopback XML, then a security fragment,
+// docs/security.md); Cyclone merges them in order, later entries winning.
+// Either way it then appends DispatchDdsConfig(), once. Throws
+// std::runtime_error naming a missing file. Call before the first DDS entity
+// is created.
 void ConfigureCyclone(const std::string& xml_path, bool force);
 
 // The command-line options every service takes.

@@ -40,7 +40,8 @@ void AddLiveOptions(CLI::App* c, LiveOptions& live) {
       c->add_option("--domain", live.domain, "DDS domain id (default: $IAC_DOMAIN, else 0)")
           ->capture_default_str();
   c->add_option("--dds-config", live.dds_config,
-                "Cyclone XML (default: $CYCLONEDDS_URI, else the loopback XML)");
+                "Cyclone XML, or several separated by commas, merged in order (default: "
+                "$CYCLONEDDS_URI, else the loopback XML)");
   if (bad_env.empty()) return;
   c->callback([domain, bad_env] {
     if (domain->count() == 0) throw CLI::ValidationError(bad_env);
