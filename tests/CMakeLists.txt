@@ -51,6 +51,15 @@ set_tests_properties(shard_hosts_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 30
 add_test(NAME stack_replica_kill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
+# iac-stack run --secure (DDS Security, docs/security.md) equals iac-run while a
+# participant without a certificate, and one without MotorCommand permission,
+# try to reach the stack.
+add_executable(security_probe integration/security_probe.cc)
+target_link_libraries(security_probe PRIVATE iac_service iac_dds_raw iac_warnings)
+add_test(NAME stack_secure
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_secure_test.sh ${PROJECT_BINARY_DIR}
+                 $<TARGET_FILE:security_probe>)
+set_tests_properties(stack_secure PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77)
 
 # The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)

@@ -152,6 +152,15 @@ bad_flag iac-stack deploy/iac-stack "$ROOT/deploy/iac-stack" up
 check 2 "deploy/iac-stack (no subcommand)" "$ROOT/deploy/iac-stack"
 check 2 "deploy/iac-stack up --domain 999" "$ROOT/deploy/iac-stack" up --domain 999 --dry-run
 check 2 "deploy/iac-stack up --replicas 3 --predictors 2" "$ROOT/deploy/iac-stack" up --predictors 2 --replicas 3 --dry-run
+check 2 "deploy/iac-stack up --secure --pki MISSING" "$ROOT/deploy/iac-stack" up --secure --pki "$work/no-pki" --dry-run &&
+  stderr_has iac-stack "deploy/pki init"
+help deploy/pki "$ROOT/deploy/pki"
+help "deploy/pki init" "$ROOT/deploy/pki" init
+bad_flag pki "deploy/pki init" "$ROOT/deploy/pki" init --dir "$work/pki"
+check 2 "deploy/pki (no subcommand)" "$ROOT/deploy/pki"
+check 2 "deploy/pki add-identity x --role no-such-role" "$ROOT/deploy/pki" add-identity x --role no-such-role --dir "$work/pki" &&
+  stderr_has pki "^pki: error: unknown role 'no-such-role'"
+check 2 "deploy/pki add-robot 'bad name'" "$ROOT/deploy/pki" add-robot "bad name" --dir "$work/pki"
 help "iac-tool status" "$tool" status
 check 2 "iac-tool status --wait-for no-such-state" "$tool" status --wait-for no-such-state
 
