@@ -66,10 +66,10 @@ cat "$work/plain.out" "$work/intruder.out"
 ((intruder_rc == 0)) || fail "the robot identity without MotorCommand permission"
 # iac-tool status without a certificate hears no service; as the monitor it hears them all.
 tool=$BUILD/services/iac-tool
-heard=$("$tool" status --domain "$domain" --dds-config "$XML" --listen 1 | tail -n +2 | wc -l)
+heard=$("$tool" status --domain "$domain" --dds-config "$XML" --listen 2 | tail -n +2 | wc -l)
 ((heard == 0)) || fail "iac-tool status without a certificate heard $heard service(s)"
 heard=$("$tool" status --domain "$domain" --dds-config "$XML,$work/pki/identities/monitor/security.xml" \
-  --service world_bridge,predictor,assessor,selector,recorder --listen 2 | tail -n +2 | wc -l)
+  --service world_bridge,predictor,assessor,selector,recorder --listen 6 | tail -n +2 | wc -l)
 ((heard == 5)) || fail "iac-tool status as the monitor heard $heard service(s), not 5"
 kill -0 "$world" 2>/dev/null || fail "the run ended before the probes did (raise STEPS=$STEPS)"
 
