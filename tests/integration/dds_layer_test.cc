@@ -4,6 +4,7 @@
 // executables' command line; and iac-tool status.
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -249,6 +250,35 @@ TEST(DdsLayerTest, ConfigureCycloneKeepsAnOperatorsSettingUnlessForced) {
             "file://" + dds::DefaultDdsConfig() + extra);
   EXPECT_NE(dds::DispatchDdsConfig().find("<WhcAdaptive>false</WhcAdaptive>"), std::string::npos);
   EXPECT_THROW(dds::ConfigureCyclone("/nonexistent/cyclone.xml", true), std::runtime_error);
+  if (saved) {
+    setenv("CYCLONEDDS_URI", keep.c_str(), 1);
+  } else {
+    unsetenv("CYCLONEDDS_URI");
+  }
+}
+
+TEST(DdsLayerTest, ConfigureCycloneTakesAListOfFilesInOrder) {
+  // Tests that a comma-separated --dds-config (the loopback XML, then a
+  // security fragment: docs/security.md) becomes one file:// URI per file, in
+  // order, and that a missing file of the list is refused by its name.
+  const char* saved = std::getenv("CYCLONEDDS_URI");
+  const std::string keep = saved ? saved : "";
+  const std::filesystem::path second = std::filesystem::temp_directory_path() /
+                                       ("iac-fragment-" + std::to_string(getpid()) + ".xml");
+  std::ofstream(second) << "<CycloneDDS/>\n";
+  dds::ConfigureCyclone(LoopbackXml() + "," + second.string(), true);
+  EXPECT_EQ(
+      std::string(std::getenv("CYCLONEDDS_URI")),
+      "file://" + LoopbackXml() + ",file://" + second.string() + "," + dds::DispatchDdsConfig());
+  try {
+    dds::ConfigureCyclone(LoopbackXml() + ",/nonexistent/security.xml", true);
+    ADD_FAILURE() << "a missing file of the list was taken";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("'/nonexistent/security.xml'"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(dds::ConfigureCyclone(LoopbackXml() + ",", true), std::runtime_error);
+  std::filesystem::remove(second);
   if (saved) {
     setenv("CYCLONEDDS_URI", keep.c_str(), 1);
   } else {
