@@ -41,6 +41,13 @@ add_test(NAME remote_robot_netns
                  $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
                  ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
 set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+# The same with DDS Security: the robot's certificate made from its own request (docs/security.md).
+add_test(NAME remote_robot_netns_secure
+         COMMAND ${CMAKE_COMMAND} -E env SECURE=1
+                 ${PROJECT_SOURCE_DIR}/tests/integration/remote_robot_test.sh
+                 $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
+                 ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
+set_tests_properties(remote_robot_netns_secure PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
 # Three predictor hosts and the rest of the stack on a fourth, then a cut link.
 add_test(NAME shard_hosts_netns
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/shard_hosts_test.sh

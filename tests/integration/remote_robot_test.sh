@@ -5,11 +5,16 @@
 # selector and recorder in the other, each side with the remote Cyclone
 # template filled in for its veth (no loopback between them, no multicast).
 # The run must make every step and the same splits as the in-process run of
-# its seed.
-#   remote_robot_test.sh BIN_DIR RUNNER TEMPLATE
+# its seed. With SECURE=1, every participant runs with DDS Security
+# (docs/security.md): the stack's services as their identities of deploy/pki
+# init, the robot as robot-1, whose key and request are made on the robot's
+# side and signed by the CA's (deploy/pki request, add-robot --csr).
+#   [SECURE=1] remote_robot_test.sh BIN_DIR RUNNER TEMPLATE
 # Exit 77 (skipped) when network namespaces cannot be made here (not root).
 set -uo pipefail
 BIN=$1 RUNNER=$2 TEMPLATE=$3
+SECURE=${SECURE:-0}
+PKI_TOOL=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/deploy/pki
 STEPS=${STEPS:-600}
 SEED=7
 tag=$$
@@ -50,20 +55,33 @@ peers="<Peer address=\"$ip_stack\"/><Peer address=\"$ip_robot\"/>"
 sed -e "s/@INTERFACE@/$veth_stack/" -e "s|@PEERS@|$peers|" "$TEMPLATE" > "$work/stack.xml"
 sed -e "s/@INTERFACE@/$veth_robot/" -e "s|@PEERS@|$peers|" "$TEMPLATE" > "$work/robot.xml"
 
+# With SECURE=1: the PKI, the robot's half made apart ("on the robot").
+identity() { ((SECURE)) && printf ',%s' "$1/identities/$2/security.xml"; }
+if ((SECURE)); then
+  { "$PKI_TOOL" init --dir "$work/pki" &&
+    "$PKI_TOOL" request robot-1 --dir "$work/robot-pki" &&
+    "$PKI_TOOL" add-robot robot-1 --csr "$work/robot-pki/identities/robot-1/request.csr" --dir "$work/pki" &&
+    cp "$work/pki/ca/ca.cert.pem" "$work/robot-pki/ca/" &&
+    cp "$work/pki/governance.p7s" "$work/robot-pki/" &&
+    cp "$work/pki/identities/robot-1/"{cert.pem,permissions.p7s} "$work/robot-pki/identities/robot-1/" &&
+    "$PKI_TOOL" verify --dir "$work/robot-pki"; } >"$work/pki.log" 2>&1 ||
+    { echo "FAIL: deploy/pki"; cat "$work/pki.log"; exit 1; }
+fi
+
 common=(--domain "$domain" --run-id remote --set steps="$STEPS" --set seed="$SEED"
         --stack world_bridge,predictor,assessor,selector,recorder)
 start() {  # start NS XML LOG BINARY ARGS...
   local ns=$1 xml=$2 log=$3
   shift 3
-  CYCLONEDDS_URI=file://$xml ip netns exec "$ns" "$@" --dds-config "$xml" "${common[@]}" \
+  CYCLONEDDS_URI=file://${xml//,/,file://} ip netns exec "$ns" "$@" --dds-config "$xml" "${common[@]}" \
     >"$work/$log.log" 2>&1 &
   pids+=($!)
 }
-start "$ns_stack" "$work/stack.xml" recorder "$BIN/iac-recorder" --out "$work/rec.jsonl"
-start "$ns_stack" "$work/stack.xml" predictor "$BIN/iac-predictor"
-start "$ns_stack" "$work/stack.xml" assessor "$BIN/iac-assessor"
-start "$ns_stack" "$work/stack.xml" selector "$BIN/iac-selector"
-start "$ns_robot" "$work/robot.xml" robot "$BIN/iac-robot-example"
+start "$ns_stack" "$work/stack.xml$(identity "$work/pki" recorder)" recorder "$BIN/iac-recorder" --out "$work/rec.jsonl"
+start "$ns_stack" "$work/stack.xml$(identity "$work/pki" predictor)" predictor "$BIN/iac-predictor"
+start "$ns_stack" "$work/stack.xml$(identity "$work/pki" assessor)" assessor "$BIN/iac-assessor"
+start "$ns_stack" "$work/stack.xml$(identity "$work/pki" selector)" selector "$BIN/iac-selector"
+start "$ns_robot" "$work/robot.xml$(identity "$work/robot-pki" robot-1)" robot "$BIN/iac-robot-example"
 robot_pid=${pids[-1]}
 
 # Bounded wait for the robot to finish its steps.
