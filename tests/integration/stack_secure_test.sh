@@ -13,7 +13,7 @@ set -uo pipefail
 BUILD=$1 PROBE=$2
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 XML=$ROOT/deploy/cyclonedds-loopback.xml
-STEPS=${STEPS:-20000}
+STEPS=${STEPS:-40000}
 command -v openssl >/dev/null || { echo "SKIP: openssl is not installed"; exit 77; }
 compgen -G "/usr/lib/*/libddsc0debian/libdds_security_auth.so" >/dev/null ||
   { echo "SKIP: no Cyclone DDS security plugins (libddsc0debian)"; exit 77; }
@@ -53,24 +53,29 @@ grep -q -- "--dds-config $XML,$work/pki/identities/selector/security.xml" "$work
   fail "the selector was not given the loopback XML and its identity"
 world=$(cat "$work/stack/pids/world_bridge.pid")
 
-# Both probes at once, while the run goes on.
+# The probes and iac-tool status all at once, while the run goes on:
+# without a certificate status hears no service; as the monitor, all five.
+tool=$BUILD/services/iac-tool
 "$PROBE" unauthenticated --domain "$domain" --dds-config "$XML" --seconds 3 >"$work/plain.out" 2>&1 &
 plain=$!
+"$tool" status --domain "$domain" --dds-config "$XML" --listen 2 >"$work/status-plain.out" 2>/dev/null &
+status_plain=$!
+"$tool" status --domain "$domain" --dds-config "$XML,$work/pki/identities/monitor/security.xml" \
+  --service world_bridge,predictor,assessor,selector,recorder --listen 6 >"$work/status-monitor.out" 2>"$work/status-monitor.err" &
+status_monitor=$!
 "$PROBE" no-motor --domain "$domain" --seconds 5 \
   --dds-config "$XML,$work/robot/identities/intruder-bot/security.xml" >"$work/intruder.out" 2>&1
 intruder_rc=$?
 wait "$plain"
 plain_rc=$?
+wait "$status_plain" "$status_monitor"
 cat "$work/plain.out" "$work/intruder.out"
 ((plain_rc == 0)) || fail "a participant without a certificate reached the stack"
 ((intruder_rc == 0)) || fail "the robot identity without MotorCommand permission"
-# iac-tool status without a certificate hears no service; as the monitor it hears them all.
-tool=$BUILD/services/iac-tool
-heard=$("$tool" status --domain "$domain" --dds-config "$XML" --listen 2 | tail -n +2 | wc -l)
+heard=$(tail -n +2 "$work/status-plain.out" | grep -c .)
 ((heard == 0)) || fail "iac-tool status without a certificate heard $heard service(s)"
-heard=$("$tool" status --domain "$domain" --dds-config "$XML,$work/pki/identities/monitor/security.xml" \
-  --service world_bridge,predictor,assessor,selector,recorder --listen 6 | tail -n +2 | wc -l)
-((heard == 5)) || fail "iac-tool status as the monitor heard $heard service(s), not 5"
+heard=$(tail -n +2 "$work/status-monitor.out" | grep -c .)
+((heard == 5)) || fail "iac-tool status as the monitor heard $heard service(s), not 5: $(cat "$work/status-monitor.err")"
 kill -0 "$world" 2>/dev/null || fail "the run ended before the probes did (raise STEPS=$STEPS)"
 
 for _ in $(seq 1 1200); do kill -0 "$launcher" 2>/dev/null || break; sleep 0.1; done
