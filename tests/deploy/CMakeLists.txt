@@ -8,3 +8,6 @@ add_test(NAME deploy_compose_check_catches_mismatch
 add_test(NAME deploy_launcher_fake_stack
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/launcher_fake_stack.sh $<TARGET_FILE:iac-run>)
 set_tests_properties(deploy_launcher_fake_stack PROPERTIES TIMEOUT 300)
+# deploy/pki (docs/security.md): what it makes, what verify names, what it refuses.
+add_test(NAME deploy_pki COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pki_test.sh $<TARGET_FILE:iac-tool>)
+set_tests_properties(deploy_pki PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
