@@ -41,6 +41,13 @@ add_test(NAME remote_robot_netns
                  $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
                  ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
 set_tests_properties(remote_robot_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+# The same with DDS Security: the robot's certificate made from its own request (docs/security.md).
+add_test(NAME remote_robot_netns_secure
+         COMMAND ${CMAKE_COMMAND} -E env SECURE=1
+                 ${PROJECT_SOURCE_DIR}/tests/integration/remote_robot_test.sh
+                 $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
+                 ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
+set_tests_properties(remote_robot_netns_secure PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
 # Three predictor hosts and the rest of the stack on a fourth, then a cut link.
 add_test(NAME shard_hosts_netns
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/shard_hosts_test.sh
@@ -51,6 +58,15 @@ set_tests_properties(shard_hosts_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 30
 add_test(NAME stack_replica_kill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
+# iac-stack run --secure (DDS Security, docs/security.md) equals iac-run while a
+# participant without a certificate, and one without MotorCommand permission,
+# try to reach the stack.
+add_executable(security_probe integration/security_probe.cc)
+target_link_libraries(security_probe PRIVATE iac_service iac_dds_raw iac_warnings)
+add_test(NAME stack_secure
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_secure_test.sh ${PROJECT_BINARY_DIR}
+                 $<TARGET_FILE:security_probe>)
+set_tests_properties(stack_secure PROPERTIES TIMEOUT 240 SKIP_RETURN_CODE 77)
 
 # The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)

@@ -102,7 +102,7 @@ check 2 "IAC_DOMAIN=x iac-tool info MISSING" env IAC_DOMAIN=x "$tool" info "$wor
   stderr_has "iac-tool info" "none.mcap"
 
 # ---- scripts
-for s in stack-summary bench-stack bench-recorder bench-shards bench-failover experiment fuzz; do
+for s in stack-summary bench-stack bench-recorder bench-shards bench-failover bench-secure experiment fuzz; do
   help "deploy/$s" "$ROOT/deploy/$s"
   bad_flag "$s" "deploy/$s" "$ROOT/deploy/$s"
 done
@@ -117,6 +117,7 @@ check 2 "deploy/bench-stack --steps x" "$ROOT/deploy/bench-stack" --steps x
 check 2 "deploy/bench-recorder --repeat" "$ROOT/deploy/bench-recorder" --repeat
 check 2 "deploy/bench-shards --predictors 0" "$ROOT/deploy/bench-shards" --predictors 0
 check 2 "deploy/bench-failover --kills x" "$ROOT/deploy/bench-failover" --kills x
+check 2 "deploy/bench-secure --steps x" "$ROOT/deploy/bench-secure" --steps x
 check 2 "deploy/fuzz --runs x" "$ROOT/deploy/fuzz" --runs x && stderr_has fuzz "^fuzz: error: --runs"
 check 2 "deploy/fuzz --target no-such-target" "$ROOT/deploy/fuzz" --target no-such-target
 check 2 "deploy/experiment (no command)" "$ROOT/deploy/experiment"
@@ -152,6 +153,15 @@ bad_flag iac-stack deploy/iac-stack "$ROOT/deploy/iac-stack" up
 check 2 "deploy/iac-stack (no subcommand)" "$ROOT/deploy/iac-stack"
 check 2 "deploy/iac-stack up --domain 999" "$ROOT/deploy/iac-stack" up --domain 999 --dry-run
 check 2 "deploy/iac-stack up --replicas 3 --predictors 2" "$ROOT/deploy/iac-stack" up --predictors 2 --replicas 3 --dry-run
+check 2 "deploy/iac-stack up --secure --pki MISSING" "$ROOT/deploy/iac-stack" up --secure --pki "$work/no-pki" --dry-run &&
+  stderr_has iac-stack "deploy/pki init"
+help deploy/pki "$ROOT/deploy/pki"
+help "deploy/pki init" "$ROOT/deploy/pki" init
+bad_flag pki "deploy/pki init" "$ROOT/deploy/pki" init --dir "$work/pki"
+check 2 "deploy/pki (no subcommand)" "$ROOT/deploy/pki"
+check 2 "deploy/pki add-identity x --role no-such-role" "$ROOT/deploy/pki" add-identity x --role no-such-role --dir "$work/pki" &&
+  stderr_has pki "^pki: error: unknown role 'no-such-role'"
+check 2 "deploy/pki add-robot 'bad name'" "$ROOT/deploy/pki" add-robot "bad name" --dir "$work/pki"
 help "iac-tool status" "$tool" status
 check 2 "iac-tool status --wait-for no-such-state" "$tool" status --wait-for no-such-state
 
