@@ -20,10 +20,12 @@ add_dependencies(iac_ddsperf_msgs iac_ddsperf_idl_generate)
 set_source_files_properties(${CMAKE_CURRENT_BINARY_DIR}/ddsperf.c ${CMAKE_CURRENT_BINARY_DIR}/ddsperf.h
                             PROPERTIES GENERATED TRUE)
 target_link_libraries(iac_ddsperf_msgs PUBLIC CycloneDDS::ddsc)
+target_sources(iac_svc_recorder PRIVATE recorder/space_reserve.cc)
 target_link_libraries(iac_svc_recorder PUBLIC iac_dds_raw iac_mcap iac_ddsperf_msgs)
 
-# iac-tool (docs/tools.md): info, cat, echo, top, replay, export, status.
-add_library(iac_tools tools/tools.cc tools/top.cc tools/runner_layout.cc tools/status.cc)
+# iac-tool (docs/tools.md): info, doctor, cat, echo, top, replay, export, status.
+add_library(iac_tools tools/tools.cc tools/top.cc tools/runner_layout.cc tools/status.cc
+            tools/doctor.cc)
 target_link_libraries(iac_tools PUBLIC iac_service iac_dds_raw iac_mcap iac_runner PRIVATE iac_warnings)
 add_executable(iac-tool tools/main.cc)
 target_link_libraries(iac-tool PRIVATE iac_tools iac_warnings)

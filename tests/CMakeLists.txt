@@ -51,6 +51,15 @@ set_tests_properties(shard_hosts_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 30
 add_test(NAME stack_replica_kill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
+# iac-stack run whose recording is cut short, by a full 4 MiB tmpfs (root;
+# SKIP 77 when it cannot be mounted) or a SIGKILLed recorder: the error, the
+# summary, the logs, doctor, and the export against iac-run (docs/deploy.md).
+add_test(NAME recording_full_disk
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/recording_damage_test.sh ${PROJECT_BINARY_DIR} full-disk)
+set_tests_properties(recording_full_disk PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME recording_kill
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/recording_damage_test.sh ${PROJECT_BINARY_DIR} kill)
+set_tests_properties(recording_kill PROPERTIES TIMEOUT 300)
 
 # The experiments' measures and the study's selection rules.
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
@@ -69,3 +78,5 @@ set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)
 add_test(NAME cli_contract COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/cli_contract.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(cli_contract PROPERTIES TIMEOUT 300)
 iac_test(tools_test SOURCES unit/tools_test.cc LIBS iac_tools)
+# iac-tool doctor on hand-made healthy, cut, corrupt and empty recordings.
+iac_test(doctor_test SOURCES unit/doctor_test.cc LIBS iac_tools)

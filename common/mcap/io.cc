@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,10 +10,25 @@
 #include <string>
 
 namespace iac::mcap {
+
+std::string FreeSpaceOf(const std::filesystem::path& path) {
+  struct statvfs st {};
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  if (::statvfs(dir.c_str(), &st) != 0) {
+    return "free space unknown: statvfs " + dir.string() + ": " + std::strerror(errno);
+  }
+  const auto frsize = static_cast<std::uint64_t>(st.f_frsize);
+  return std::to_string(static_cast<std::uint64_t>(st.f_bavail) * frsize) + " bytes free of " +
+         std::to_string(static_cast<std::uint64_t>(st.f_blocks) * frsize) + " on " + dir.string();
+}
+
 namespace {
 
 [[noreturn]] void ThrowErrno(const std::string& what, const std::filesystem::path& path) {
-  throw McapIoError("MCAP: " + what + " " + path.string() + ": " + std::strerror(errno));
+  const int e = errno;
+  std::string text = "MCAP: " + what + " " + path.string() + ": " + std::strerror(e);
+  if (e == ENOSPC || e == EDQUOT) text += " (" + FreeSpaceOf(path) + ")";
+  throw McapIoError(text);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "common/mcap/records.h"
@@ -20,6 +21,10 @@ class McapIoError : public McapError {
  public:
   using McapError::McapError;
 };
+
+// "N bytes free of M on DIR": what statvfs says of the file system that holds
+// `path` (DIR is its folder), for the messages of a full disk.
+std::string FreeSpaceOf(const std::filesystem::path& path);
 
 // An append-only byte sink. Write() takes all bytes or throws.
 class Sink {

@@ -38,6 +38,10 @@ int main(int argc, char** argv) {
         app.add_option("--stats-seconds", ro.stats_seconds,
                        "log the receive rate this often (0: never)")
             ->capture_default_str();
+        app.add_option("--reserve-kib", ro.reserve_kib,
+                       "disk space held back and freed when a write fails, so that the logs "
+                       "survive a full disk (0: none)")
+            ->capture_default_str();
         app.add_flag("--best-effort", ro.best_effort,
                      "subscribe best effort: never holds a reliable writer back, may miss (and "
                      "count) samples");

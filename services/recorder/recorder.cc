@@ -3,6 +3,8 @@
 #include <fnmatch.h>
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <tuple>
@@ -10,6 +12,7 @@
 #include "common/dds/convert.h"
 #include "common/dds/json.h"
 #include "common/mcap/conventions.h"
+#include "common/mcap/io.h"
 #include "services/ddsperf.h"
 
 namespace iac::svc {
@@ -138,6 +141,7 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
     throw ConfigError("--include/--exclude", "no topic left to record");
   }
   topic_counts_.assign(topics_.size(), 0);
+  HoldReserve();
   for (const auto& t : topics_) {
     if (t->record) counts_.gaps_by_topic[t->raw.name] = 0;
   }
@@ -363,6 +367,17 @@ void Recorder::LogRate(std::chrono::steady_clock::time_point now) {
   }
   stats_at_ = now;
   stats_received_ = received_;
+}
+
+void Recorder::HoldReserve() {
+  const std::filesystem::path dir = std::filesystem::path(ro_.out).parent_path();
+  reserve_.emplace(dir, ro_.reserve_kib * 1024);
+  if (ro_.reserve_kib > 0 && !reserve_->held()) {
+    spdlog::warn(
+        "no disk space held back for the logs ({}): on a full disk they may lose their "
+        "last lines",
+        reserve_->problem());
+  }
 }
 
 void Recorder::OpenFile() {
@@ -627,11 +642,25 @@ void Recorder::WriterLoop() {
     }
     CloseFile();
   } catch (const std::exception& e) {
-    spdlog::error("the recording failed: {}", e.what());
-    std::lock_guard<std::mutex> lock(mu_);
-    failure_ = std::string("the recording failed: ") + e.what();
-    failed_.store(true);
+    OnWriteFailure(e);
   }
+}
+
+void Recorder::OnWriteFailure(const std::exception& e) {
+  // First make room for the log lines (on a full disk they would be lost).
+  const std::uint64_t freed = reserve_ ? reserve_->Release() : 0;
+  const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
+  const std::string file = RecordingFileName(ro_.out, split, file_index_);
+  const std::string failure = std::string("the recording failed: ") + e.what();
+  spdlog::error("{}", failure);
+  spdlog::error(
+      "{} keeps the {} messages written before the failure up to its last complete chunk "
+      "(iac-tool doctor {} says what it holds){}",
+      file, file_messages_, file,
+      freed ? "; " + std::to_string(freed / 1024) + " KiB of reserve freed for the logs" : "");
+  std::lock_guard<std::mutex> lock(mu_);
+  failure_ = failure;
+  failed_.store(true);
 }
 
 std::deque<Recorder::Batch> Recorder::TakeWork(bool& stop) {
@@ -659,7 +688,12 @@ void Recorder::FlushIfDue(std::chrono::steady_clock::time_point now) {
   // An idle recorder still puts what it holds on disk.
   if (now - last_flush_ < (jsonl_ ? std::chrono::milliseconds(100) : flush_period)) return;
   if (jsonl_) {
-    if (std::fflush(jsonl_file_) != 0) throw std::runtime_error("cannot write '" + ro_.out + "'");
+    if (std::fflush(jsonl_file_) != 0) {
+      const int err = errno;
+      throw std::runtime_error(
+          "cannot write " + ro_.out + ": " + std::strerror(err) +
+          (err == ENOSPC || err == EDQUOT ? " (" + mcap::FreeSpaceOf(ro_.out) + ")" : ""));
+    }
   } else if (mcap_->pending_chunk_bytes() > 0) {
     mcap_->Flush();
   }

@@ -34,6 +34,7 @@
 #include "common/dds/raw.h"
 #include "common/dds/service.h"
 #include "common/mcap/writer.h"
+#include "services/recorder/space_reserve.h"
 
 namespace iac::svc {
 
@@ -51,6 +52,10 @@ struct RecorderOptions {
   bool ddsperf = false;      // also record ddsperf's data topic (DDSPerfRDataKS, the bench)
   double flush_seconds = 1;  // the most a SIGKILL loses while messages keep coming
   double stats_seconds = 0;  // log the receive rate this often (0: never)
+  // Disk space held back (in the recording's folder) and freed when a write
+  // fails, so that the failure and the last lines still reach the log on a
+  // full disk (docs/deploy.md, "A full disk"); 0: none.
+  std::uint64_t reserve_kib = 256;
 };
 
 // What the recorder counted (also written as the `iac.recorder` Metadata).
@@ -142,6 +147,11 @@ class Recorder final : public dds::Service {
   // and the experiment.json attachment.
   void OpenMcap(const std::string& path);
   void CloseFile();
+  // Holds --reserve-kib in the recording's folder (a warning if it cannot).
+  void HoldReserve();
+  // The writer thread's end after a failed write: frees the reserve, then
+  // logs what failed and what the recording still holds.
+  void OnWriteFailure(const std::exception& e);
 
   RecorderOptions ro_;
   bool jsonl_;
@@ -175,6 +185,7 @@ class Recorder final : public dds::Service {
   std::vector<std::pair<std::string, std::string>> writers_;  // id -> (participant, endpoint)
   std::map<std::pair<std::uint32_t, std::uint32_t>, SeqState> seq_;
   std::unique_ptr<mcap::McapWriter> mcap_;
+  std::optional<SpaceReserve> reserve_;  // writer thread (after the constructor)
   std::FILE* jsonl_file_ = nullptr;
   std::vector<char> jsonl_buf_;
   std::vector<std::uint16_t> channel_of_;  // topic index -> channel id in the open file

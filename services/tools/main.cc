@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/cli/cli.h"
+#include "services/tools/doctor.h"
 #include "services/tools/status.h"
 #include "services/tools/tools.h"
 
@@ -38,6 +39,21 @@ Command AddInfo(CLI::App& app) {
   c->add_option("FILE", a->file, "MCAP file")->required();
   c->add_flag("--json", a->json, "as JSON");
   return {c, [a] { return Info(a->file, a->json, std::cout); }};
+}
+
+Command AddDoctor(CLI::App& app) {
+  struct Args {
+    std::string file;
+    bool json = false;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand(
+      "doctor",
+      "check a recording record by record; for a damaged one, what is recovered and where it "
+      "was cut (exit 0 healthy, 1 damaged, 2 not MCAP)");
+  c->add_option("FILE", a->file, "MCAP file")->required();
+  c->add_flag("--json", a->json, "as JSON");
+  return {c, [a] { return Doctor(a->file, a->json, std::cout); }};
 }
 
 Command AddCat(CLI::App& app) {
@@ -154,8 +170,9 @@ Command AddStatus(CLI::App& app) {
 int main(int argc, char** argv) {
   CLI::App app{"iac-tool: look into MCAP recordings and the running stack (docs/tools.md)"};
   app.require_subcommand(1);
-  const std::vector<Command> commands = {AddInfo(app),   AddCat(app),    AddEcho(app),  AddTop(app),
-                                         AddReplay(app), AddExport(app), AddStatus(app)};
+  const std::vector<Command> commands = {AddInfo(app),   AddDoctor(app), AddCat(app),
+                                         AddEcho(app),   AddTop(app),    AddReplay(app),
+                                         AddExport(app), AddStatus(app)};
   if (const auto code = iac::cli::Parse(app, argc, argv)) return *code;
   return Run(commands);
 }

@@ -111,9 +111,8 @@ int CheckTopics(mcap::McapReader& r, const Filter& f, const std::string& file) {
   return 2;
 }
 
-// 1 with a message when `fi` is of a damaged file: corrupt, or cut short
-// before any message; 0 for an intact file or one cut short after messages
-// (readable up to its last complete chunk, with a warning).
+// 0 for an intact file; 1 with a message for a damaged one: corrupt, or cut
+// short (saying what is readable up to its last complete chunk).
 int InfoEnd(const mcap::FileInfo& fi, const std::string& file) {
   if (fi.from_summary || fi.scan.complete()) return 0;
   if (fi.scan.end == mcap::ScanStatus::End::kCorrupt) {
@@ -126,9 +125,12 @@ int InfoEnd(const mcap::FileInfo& fi, const std::string& file) {
         (fi.file_size == 0 ? std::string("the file is empty") : fi.scan.reason));
     return 1;
   }
-  Err("warning: " + file + " is cut short (a recorder still running or killed): " + fi.scan.reason +
-      "; " + std::to_string(fi.statistics.message_count) + " messages recovered");
-  return 0;
+  Err("error: " + file +
+      " is cut short (a recorder killed, still running or out of disk): " + fi.scan.reason +
+      "; readable up to its last complete chunk: " + std::to_string(fi.statistics.message_count) +
+      " messages in " + std::to_string(fi.statistics.chunk_count) + " chunks (`iac-tool doctor " +
+      file + "` says more; cat and export read them)");
+  return 1;
 }
 
 int ScanEnd(const mcap::ScanStatus& st, const std::string& file) {

@@ -76,11 +76,11 @@ tool=$BIN/iac-tool
 help iac-tool "$tool"
 bad_flag iac-tool iac-tool "$tool"
 check 2 "iac-tool (no subcommand)" "$tool" && stderr_has iac-tool '^iac-tool: error: '
-for sub in info cat echo top replay export; do
+for sub in info doctor cat echo top replay export; do
   help "iac-tool $sub" "$tool" "$sub"
   bad_flag iac-tool "iac-tool $sub" "$tool" "$sub"
 done
-for args in "info" "cat" "replay" "export --out $work/x" "export --runner-layout $work/x"; do
+for args in "info" "doctor" "cat" "replay" "export --out $work/x" "export --runner-layout $work/x"; do
   read -ra a <<<"$args"
   check 2 "iac-tool $args MISSING" "$tool" "${a[@]}" "$work/none.mcap" &&
     stderr_has "iac-tool $args" "^iac-tool: error: .*none.mcap"

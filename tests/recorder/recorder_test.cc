@@ -273,6 +273,14 @@ TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsT
   EXPECT_EQ(st.end, mcap::ScanStatus::End::kTruncated) << st.ToString();
   ASSERT_EQ(steps.size(), kSteps) << st.ToString();
   for (std::uint64_t s = 0; s < kSteps; ++s) ASSERT_EQ(steps[s], s);
+  // iac-tool doctor says it was cut and that every step is readable.
+  ChildProcess doctor(IAC_TOOL_EXE, {"doctor", (dir / "rec.mcap").string()}, dir / "doctor.txt");
+  ASSERT_TRUE(doctor.Wait(20s));
+  EXPECT_EQ(doctor.exit_code(), 1);
+  const std::string said = ReadFile(dir / "doctor.txt");
+  EXPECT_NE(said.find("verdict    damaged: cut short at byte "), std::string::npos) << said;
+  EXPECT_NE(said.find("2000 messages, 2000 steps of iac/transition (0..1999)"), std::string::npos)
+      << said;
 
   // Cut the killed file at every byte of its first 4 KiB and of 8 bytes
   // either side of every 4th chunk's end, and at every 997th byte elsewhere:
@@ -301,6 +309,13 @@ TEST(RecorderTest, ToolNamesTheDamageOfACorruptRecordingAndNeverCrashes) {
   std::this_thread::sleep_for(500ms);
   rec->Signal(SIGTERM);
   ASSERT_TRUE(rec->Wait(20s));
+  // The recording closed by SIGTERM is healthy.
+  ChildProcess healthy(IAC_TOOL_EXE, {"doctor", (dir / "rec.mcap").string()}, dir / "ok.txt");
+  ASSERT_TRUE(healthy.Wait(20s));
+  EXPECT_EQ(healthy.exit_code(), 0) << ReadFile(dir / "ok.txt");
+  EXPECT_NE(ReadFile(dir / "ok.txt").find("400 steps of iac/transition (0..399)"),
+            std::string::npos)
+      << ReadFile(dir / "ok.txt");
   std::string bytes = ReadFile(dir / "rec.mcap");
   ASSERT_GT(bytes.size(), 20000u);
   // Damage one byte in the middle of the data section (inside a chunk).
@@ -313,6 +328,13 @@ TEST(RecorderTest, ToolNamesTheDamageOfACorruptRecordingAndNeverCrashes) {
   EXPECT_NE(out.find("is corrupt: Chunk record at offset"), std::string::npos)
       << out.substr(out.size() - 500);
   EXPECT_NE(out.find("CRC mismatch"), std::string::npos);
+  ChildProcess doctor(IAC_TOOL_EXE, {"doctor", (dir / "bad.mcap").string()}, dir / "doctor.txt");
+  ASSERT_TRUE(doctor.Wait(20s));
+  EXPECT_EQ(doctor.exit_code(), 1);
+  EXPECT_NE(ReadFile(dir / "doctor.txt").find("verdict    damaged: corrupt; readable up to byte"),
+            std::string::npos)
+      << ReadFile(dir / "doctor.txt");
+  EXPECT_NE(ReadFile(dir / "doctor.txt").find("CRC mismatch"), std::string::npos);
   // Not MCAP at all: a clear error, status 2.
   std::ofstream(dir / "text.mcap") << "hello, not a recording\n";
   ChildProcess info(IAC_TOOL_EXE, {"info", (dir / "text.mcap").string()}, dir / "info.txt");
@@ -320,6 +342,11 @@ TEST(RecorderTest, ToolNamesTheDamageOfACorruptRecordingAndNeverCrashes) {
   EXPECT_EQ(info.exit_code(), 2);
   EXPECT_NE(ReadFile(dir / "info.txt").find("not an MCAP file: bad magic"), std::string::npos)
       << ReadFile(dir / "info.txt");
+  ChildProcess not_mcap(IAC_TOOL_EXE, {"doctor", (dir / "text.mcap").string()}, dir / "nm.txt");
+  ASSERT_TRUE(not_mcap.Wait(20s));
+  EXPECT_EQ(not_mcap.exit_code(), 2);
+  EXPECT_NE(ReadFile(dir / "nm.txt").find("not an MCAP file: bad magic"), std::string::npos)
+      << ReadFile(dir / "nm.txt");
   // A sample whose CDR is cut short decodes to a clear error, not a crash.
   const std::vector<std::uint8_t> cdr = {0x00, 0x09, 0x00, 0x00, 0x40, 0x00, 0x00, 0x00, 0x05};
   EXPECT_THROW(dds::DecodedSample(&iac_msgs_Transition_desc, cdr), dds::CdrError);
