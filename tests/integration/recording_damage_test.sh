@@ -162,5 +162,6 @@ for f in trace.csv splits.csv; do
   head -n "$n" "$work/ref/$f" | cmp -s - "$work/export/$f" ||
     fail "$f is not a prefix of iac-run's: $(head -n "$n" "$work/ref/$f" | diff - "$work/export/$f" | head -4)"
 done
+cat "$work/doctor.txt"
 echo "ok ($MODE): cut at $((last + 1)) steps, $lost bytes lost; $rows steps and" \
   "$(($(wc -l <"$work/export/splits.csv") - 1)) split lines equal iac-run's; summary and logs whole"

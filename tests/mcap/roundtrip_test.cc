@@ -272,6 +272,24 @@ class FailingSink : public Sink {
   std::size_t limit_;
 };
 
+// A FileSink on a full device (/dev/full: every write fails with ENOSPC)
+// names the file and what statvfs says of the free space of its folder.
+TEST(FileSinkTest, AFullDiskNamesTheFileAndTheFreeSpace) {
+  if (!std::filesystem::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  FileSink sink("/dev/full", FileSink::Existing::kTruncate, 16);
+  const std::vector<std::uint8_t> bytes(64, 0x5a);
+  try {
+    sink.Write(bytes);
+    FAIL() << "a write to /dev/full did not fail";
+  } catch (const McapIoError& e) {
+    const std::string want = "MCAP: cannot write /dev/full: No space left on device (" +
+                             FreeSpaceOf("/dev/full") + ")";
+    EXPECT_EQ(e.what(), want);
+    EXPECT_NE(want.find(" bytes free of "), std::string::npos) << want;
+    EXPECT_NE(want.find(" on /dev)"), std::string::npos) << want;
+  }
+}
+
 // Tests that a sink failure (a full disk) is reported, leaves the writer
 // failed for good, and leaves a file that still reads up to its last
 // complete chunk.

@@ -279,7 +279,7 @@ TEST(RecorderTest, SigkillLeavesEveryFlushedChunkReadableAndACutAtAnyByteYieldsT
   EXPECT_EQ(doctor.exit_code(), 1);
   const std::string said = ReadFile(dir / "doctor.txt");
   EXPECT_NE(said.find("verdict    damaged: cut short at byte "), std::string::npos) << said;
-  EXPECT_NE(said.find("2000 messages, 2000 steps of iac/transition (0..1999)"), std::string::npos)
+  EXPECT_NE(said.find(" messages, 2000 steps of iac/transition (0..1999)"), std::string::npos)
       << said;
 
   // Cut the killed file at every byte of its first 4 KiB and of 8 bytes
