@@ -1,13 +1,19 @@
 // The recorder's option checks and its rule for splitting a recording
-// (docs/mcap.md, "The recorder"), without DDS.
+// (docs/mcap.md, "The recorder"), and the disk space it holds back for a
+// full disk (services/recorder/space_reserve.h), without DDS.
 #include <gtest/gtest.h>
+#include <sys/mount.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 
 #include "services/recorder/recorder.h"
+#include "services/recorder/space_reserve.h"
 
 namespace iac::svc {
 namespace {
@@ -85,6 +91,65 @@ TEST(RecorderOptionsTest, FreeRecordingPathNeverNamesAnExistingFile) {
   std::ofstream(dir / "rec_0.mcap") << "x";
   EXPECT_EQ(FreeRecordingPath(out, true), (dir / "rec.1.mcap").string());
   std::filesystem::remove_all(dir);
+}
+
+std::uint64_t FreeBytes(const std::filesystem::path& dir) {
+  struct statvfs st {};
+  EXPECT_EQ(::statvfs(dir.c_str(), &st), 0);
+  return static_cast<std::uint64_t>(st.f_bavail) * st.f_frsize;
+}
+
+// Tests that a reserve holds its bytes without a name in the folder, frees
+// them once, and says why when it cannot be made.
+TEST(SpaceReserveTest, HoldsItsBytesUnnamedAndFreesThemOnce) {
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "reserve";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  SpaceReserve r(dir, 64 * 1024);
+  ASSERT_TRUE(r.held()) << r.problem();
+  EXPECT_EQ(r.bytes(), 64u * 1024);
+  EXPECT_TRUE(std::filesystem::is_empty(dir)) << "the reserve has a name";
+  EXPECT_EQ(r.Release(), 64u * 1024);
+  EXPECT_FALSE(r.held());
+  EXPECT_EQ(r.Release(), 0u);
+  EXPECT_FALSE(SpaceReserve(dir, 0).held());
+  EXPECT_EQ(SpaceReserve(dir, 0).problem(), "");
+  const SpaceReserve missing(dir / "no-such-folder", 4096);
+  EXPECT_FALSE(missing.held());
+  EXPECT_EQ(missing.problem().rfind("cannot create a file in " + (dir / "no-such-folder").string() +
+                                        ": No such file or directory",
+                                    0),
+            0u)
+      << missing.problem();
+}
+
+// Tests, on a 1 MiB tmpfs of its own (root only), that the bytes are taken
+// from the file system and given back, and that a reserve bigger than the
+// free space is refused with the reason.
+TEST(SpaceReserveTest, TakesItsBytesFromTheFileSystem) {
+  const auto dir = std::filesystem::path(::testing::TempDir()) / "reserve-tmpfs";
+  std::filesystem::create_directories(dir);
+  if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=1m") != 0) {
+    GTEST_SKIP() << "cannot mount a tmpfs on " << dir << ": " << std::strerror(errno);
+  }
+  struct Unmount {
+    std::filesystem::path dir;
+    ~Unmount() { EXPECT_EQ(::umount2(dir.c_str(), 0), 0) << std::strerror(errno); }
+  } unmount{dir};
+  const std::uint64_t free = FreeBytes(dir);
+  EXPECT_EQ(free, 1024u * 1024);
+  {
+    SpaceReserve r(dir, 256 * 1024);
+    ASSERT_TRUE(r.held()) << r.problem();
+    EXPECT_EQ(FreeBytes(dir), free - 256 * 1024);
+    r.Release();
+    EXPECT_EQ(FreeBytes(dir), free);
+    const SpaceReserve big(dir, 2 * 1024 * 1024);
+    EXPECT_FALSE(big.held());
+    EXPECT_EQ(big.problem(),
+              "cannot allocate 2097152 bytes in " + dir.string() + ": No space left on device");
+    EXPECT_EQ(FreeBytes(dir), free) << "a refused reserve keeps nothing";
+  }
 }
 
 }  // namespace
