@@ -550,8 +550,8 @@ void Recorder::Process(const Batch& b) {
       WriteMcapMessage(it, bytes, seq);
     }
     ++written;
+    ++file_messages_;  // each one as it goes: a failed write's log counts them exactly
   }
-  file_messages_ += written;
   std::lock_guard<std::mutex> lock(counts_mu_);
   counts_.samples += written;
 }
@@ -654,9 +654,9 @@ void Recorder::OnWriteFailure(const std::exception& e) {
   const std::string failure = std::string("the recording failed: ") + e.what();
   spdlog::error("{}", failure);
   spdlog::error(
-      "{} keeps the {} messages written before the failure up to its last complete chunk "
-      "(iac-tool doctor {} says what it holds){}",
-      file, file_messages_, file,
+      "{} messages were handed to the writer of {} before the failure; it reads back up to its "
+      "last complete chunk (iac-tool doctor {} says what it holds){}",
+      file_messages_, file, file,
       freed ? "; " + std::to_string(freed / 1024) + " KiB of reserve freed for the logs" : "");
   std::lock_guard<std::mutex> lock(mu_);
   failure_ = failure;

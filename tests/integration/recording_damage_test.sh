@@ -98,6 +98,7 @@ if [[ "$MODE" == kill ]]; then
     sleep 0.1
   done
   (($(stat -c %s "$rec" 2>/dev/null || echo 0) >= 300 * 1024)) || fail "the recording did not reach 300 KiB"
+  cp "$rec" "$work/before-kill.mcap"  # what was on disk just before the kill
   kill -KILL "$(cat "$out/pids/recorder.pid")"
 fi
 wait "$launcher"
@@ -111,7 +112,7 @@ if [[ "$MODE" == full-disk ]]; then
   [[ "$line" =~ \[error\]\ $want$ ]] || fail "the recorder's error is not the one expected: $line"
   free=${BASH_REMATCH[1]}
   echo "the recorder's error: ${line#*\[error\] } (free: $free bytes)"
-  grep -q "$run.mcap keeps the [0-9]* messages written before the failure" "$out/logs/recorder.log" ||
+  grep -q "[0-9]* messages were handed to the writer of $rec before the failure; it reads back up to its last complete chunk" "$out/logs/recorder.log" ||
     fail "the recorder's log lacks its last line: $(tail -3 "$out/logs/recorder.log")"
   grep -qxF "error        recorder: ${line#*\[error\] }" "$out/summary.txt" ||
     fail "summary.txt does not quote the error: $(grep '^error' "$out/summary.txt")"
@@ -147,6 +148,21 @@ print(d["steps"], d["first_step"], d["last_step"], d["bytes"] - d["readable_end"
   fail "doctor read steps $first..$last ($steps_read): not 0..K-1"
 # What is lost is the record in flight: one 16 KiB chunk and its message indexes at most.
 ((lost <= 20 * 1024)) || fail "$lost bytes after the last complete record"
+messages=$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["messages"])' "$work/doctor.json")
+if [[ "$MODE" == kill ]]; then
+  # Nothing on disk before the kill is lost: every message read from the copy is read now.
+  before=$("$TOOL" doctor --json "$work/before-kill.mcap" 2>/dev/null |
+    /usr/bin/python3 -c 'import json, sys; print(json.load(sys.stdin)["messages"])')
+  ((before > 0 && messages >= before)) || fail "$messages messages read, $before before the kill"
+  echo "messages: $before on disk before the kill, $messages after"
+else
+  # What the writer was given and is not readable: the messages of the chunk in flight
+  # (about 150 in a 16 KiB chunk of this stack; 600 at most here).
+  given=$(sed -n 's/.*\[error\] \([0-9]*\) messages were handed to the writer of .*/\1/p' "$out/logs/recorder.log")
+  ((given >= messages && given - messages <= 600)) ||
+    fail "the writer had $given messages, $messages are readable"
+  echo "messages: $given given to the writer, $messages readable"
+fi
 "$TOOL" info "$rec" >/dev/null 2>"$work/info.err" && fail "info exited 0 on a cut recording"
 grep -q "is cut short .*readable up to its last complete chunk" "$work/info.err" || fail "info: $(cat "$work/info.err")"
 "$TOOL" export "$rec" --runner-layout "$work/export" >"$work/export.txt" 2>"$work/export.err" ||
