@@ -34,7 +34,7 @@ fail() {
 }
 cleanup() {
   IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" down --out "$out" --grace 2 >/dev/null 2>&1
-  [[ -n "$mnt" ]] && umount "$mnt"
+  [[ -n "$mnt" ]] && { umount "$mnt" || umount -l "$mnt"; }
   rm -rf "$work"
 }
 
