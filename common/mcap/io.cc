@@ -33,6 +33,8 @@ namespace {
 
 }  // namespace
 
+void Sink::TruncateTo(std::uint64_t) { throw McapIoError("MCAP: this sink cannot be cut back"); }
+
 FileSink::FileSink(const std::filesystem::path& path, Existing existing, std::size_t buffer_size)
     : path_(path), buf_(buffer_size) {
   const int mode = existing == Existing::kTruncate ? O_TRUNC : O_EXCL;
@@ -99,6 +101,13 @@ void FileSink::Close() {
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) ThrowErrno("cannot close", path_);
+}
+
+void FileSink::TruncateTo(std::uint64_t size) {
+  if (fd_ < 0) throw McapIoError("MCAP: cannot cut back the closed file " + path_.string());
+  used_ = 0;
+  if (::ftruncate(fd_, static_cast<off_t>(size)) != 0) ThrowErrno("cannot cut back", path_);
+  if (::lseek(fd_, static_cast<off_t>(size), SEEK_SET) < 0) ThrowErrno("cannot seek in", path_);
 }
 
 FileSource::FileSource(const std::filesystem::path& path) : path_(path) {

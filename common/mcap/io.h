@@ -38,6 +38,10 @@ class Sink {
   virtual void Sync() {}
   // Flushes and releases the underlying resource; Write() is not allowed after.
   virtual void Close() {}
+  // Drops what is buffered and cuts what was written back to its first
+  // `size` bytes; the next Write() goes there. Throws McapIoError when the
+  // sink cannot (this default).
+  virtual void TruncateTo(std::uint64_t size);
 };
 
 // A file written through a user-space buffer of `buffer_size` bytes;
@@ -58,6 +62,7 @@ class FileSink final : public Sink {
   void Flush() override;
   void Sync() override;
   void Close() override;
+  void TruncateTo(std::uint64_t size) override;
 
  private:
   void WriteAll(ByteSpan data);

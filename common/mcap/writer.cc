@@ -243,6 +243,14 @@ void McapWriter::FlushSink() {
   const auto now = std::chrono::steady_clock::now();
   try {
     sink_->Flush();
+    flushed_ = Flushed{offset_,
+                       data_crc_,
+                       stats_,
+                       schemas_.size(),
+                       channels_.size(),
+                       chunk_indexes_.size(),
+                       attachment_indexes_.size(),
+                       metadata_indexes_.size()};
     if (opt_.sync_period.count() > 0 && now - last_sync_ >= opt_.sync_period) {
       sink_->Sync();
       last_sync_ = now;
@@ -267,6 +275,31 @@ void McapWriter::Sync() {
     Fail(e);
   }
   last_sync_ = std::chrono::steady_clock::now();
+}
+
+void McapWriter::RewindToLastFlush() {
+  if (state_ != State::kFailed) throw McapError("MCAP writer: nothing failed, nothing to rewind");
+  if (!flushed_) throw McapError("MCAP writer: nothing was flushed before: " + failure_);
+  try {
+    sink_->TruncateTo(flushed_->offset);
+  } catch (const std::exception& e) {
+    throw McapError("MCAP writer: cannot cut back to the last flush: " + std::string(e.what()));
+  }
+  const Flushed& f = *flushed_;
+  offset_ = f.offset;
+  data_crc_ = f.data_crc;
+  stats_ = f.stats;
+  schemas_.resize(f.schemas);
+  channels_.resize(f.channels);
+  chunk_indexes_.resize(f.chunks);
+  attachment_indexes_.resize(f.attachments);
+  metadata_indexes_.resize(f.metadata);
+  chunk_.clear();
+  chunk_channels_.clear();
+  chunk_has_messages_ = false;
+  index_.assign(channels_.size() + 1, {});
+  state_ = State::kOpen;
+  failure_.clear();
 }
 
 void McapWriter::Close() {

@@ -16,6 +16,7 @@
 #include <exception>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -94,6 +95,15 @@ class McapWriter {
   // magic, then closes the sink. Further calls do nothing.
   void Close();
 
+  // After a sink failure (failed()): cuts the file back to where the last
+  // Flush that succeeded left it (every chunk before it complete, with its
+  // message indexes), forgets what came after (records, chunk, schemas,
+  // channels, statistics) and makes the writer usable again, so that Close()
+  // can still end the file with its summary (docs/mcap.md, "A full disk").
+  // Throws McapError, and stays failed, when nothing was flushed yet or the
+  // sink cannot be cut back.
+  void RewindToLastFlush();
+
   // Statistics of what was written so far (the open chunk included).
   const Statistics& statistics() const { return stats_; }
   // Bytes handed to the sink so far (the file offset of the next record).
@@ -143,6 +153,15 @@ class McapWriter {
   std::vector<AttachmentIndex> attachment_indexes_;
   std::vector<MetadataIndex> metadata_indexes_;
   Statistics stats_;
+
+  // What the writer had written when the last flush succeeded.
+  struct Flushed {
+    std::uint64_t offset = 0;
+    Crc32 data_crc;
+    Statistics stats;
+    std::size_t schemas = 0, channels = 0, chunks = 0, attachments = 0, metadata = 0;
+  };
+  std::optional<Flushed> flushed_;
 
   std::chrono::steady_clock::time_point last_flush_;
   std::chrono::steady_clock::time_point last_sync_;

@@ -266,6 +266,9 @@ class FailingSink : public Sink {
                  data.begin() + static_cast<std::ptrdiff_t>(std::min(room, data.size())));
     if (data.size() > room) throw McapIoError("disk full (test)");
   }
+  void TruncateTo(std::uint64_t size) override { out_->resize(size); }
+  // More room, as when a reserve is freed.
+  void Grow(std::size_t bytes) { limit_ += bytes; }
 
  private:
   std::vector<std::uint8_t>* out_;
@@ -282,8 +285,8 @@ TEST(FileSinkTest, AFullDiskNamesTheFileAndTheFreeSpace) {
     sink.Write(bytes);
     FAIL() << "a write to /dev/full did not fail";
   } catch (const McapIoError& e) {
-    const std::string want = "MCAP: cannot write /dev/full: No space left on device (" +
-                             FreeSpaceOf("/dev/full") + ")";
+    const std::string want =
+        "MCAP: cannot write /dev/full: No space left on device (" + FreeSpaceOf("/dev/full") + ")";
     EXPECT_EQ(e.what(), want);
     EXPECT_NE(want.find(" bytes free of "), std::string::npos) << want;
     EXPECT_NE(want.find(" on /dev)"), std::string::npos) << want;
@@ -332,6 +335,71 @@ TEST(WriterTest, SinkFailureLeavesARecoverableFile) {
   }
   EXPECT_FALSE(expected.empty());
   EXPECT_EQ(ReadAll(r), expected);
+}
+
+// Tests that after a full disk the writer cuts the file back to its last
+// flush and, given room again, ends it with a metadata record and a summary:
+// a complete file with exactly the messages of the chunks flushed before.
+TEST(WriterTest, RewindToLastFlushClosesACompleteFileAfterAFullDisk) {
+  const Sample full = WriteSample(TestOptions(true, Compression::kZstd, 1024), 200, 5, false);
+  const std::size_t limit = full.bytes.size() / 2;
+  std::vector<std::uint8_t> kept;
+  auto owned = std::make_unique<FailingSink>(&kept, limit);
+  FailingSink* sink = owned.get();
+  McapWriter w(std::move(owned), TestOptions(true, Compression::kZstd, 1024));
+  EXPECT_THROW(w.RewindToLastFlush(), McapError);  // nothing failed
+  const std::uint16_t s1 = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
+  const std::uint16_t s2 =
+      w.AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
+  w.AddChannel(s1, "iac/transition", "cdr", full.channels[0].metadata);
+  w.AddChannel(s2, "iac/learning_progress", "cdr", full.channels[1].metadata);
+  w.AddChannel(0, "iac/raw", "cdr", {});
+  EXPECT_THROW(
+      {
+        for (const Msg& m : full.messages)
+          w.Write(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data});
+      },
+      McapError);
+  ASSERT_TRUE(w.failed());
+  sink->Grow(1 << 20);
+  w.RewindToLastFlush();
+  EXPECT_FALSE(w.failed());
+  const std::size_t cut = kept.size();
+  EXPECT_EQ(w.bytes_written(), cut);
+  EXPECT_TRUE(std::equal(kept.begin(), kept.end(), full.bytes.begin()));
+  Metadata md;
+  md.name = "after.a.full.disk";
+  md.metadata = {{"k", "v"}};
+  w.WriteMetadata(md);
+  w.Close();
+
+  McapReader r = McapReader::FromBytes(kept);
+  EXPECT_TRUE(r.has_summary()) << r.summary_problem();
+  const std::vector<std::string> problems = r.Check();
+  EXPECT_TRUE(problems.empty()) << problems.front();
+  std::vector<Msg> expected;
+  for (const Msg& m : full.messages) {
+    if (m.complete_at <= cut) expected.push_back(m);
+  }
+  ASSERT_FALSE(expected.empty());
+  EXPECT_LT(expected.size(), full.messages.size());
+  EXPECT_EQ(ReadAll(r), expected);
+  EXPECT_EQ(r.statistics().message_count, expected.size());
+  ASSERT_EQ(r.ReadMetadata().size(), 1u);
+  EXPECT_EQ(r.ReadMetadata()[0].name, "after.a.full.disk");
+}
+
+// Tests that a rewind when the disk filled before the first flush fails and
+// leaves the writer failed.
+TEST(WriterTest, RewindNeedsAFlushFirst) {
+  std::vector<std::uint8_t> kept;
+  McapWriter w(std::make_unique<FailingSink>(&kept, 40), TestOptions(true, Compression::kNone, 64));
+  const std::uint16_t ch = w.AddChannel(0, "t", "cdr");
+  const std::vector<std::uint8_t> data(100, 7);
+  EXPECT_THROW(w.Write(Message{ch, 1, 1, 1, data}), McapError);  // the first chunk does not fit
+  ASSERT_TRUE(w.failed());
+  EXPECT_THROW(w.RewindToLastFlush(), McapError);
+  EXPECT_TRUE(w.failed());
 }
 
 // Tests that a recording process killed with SIGKILL leaves a file that
