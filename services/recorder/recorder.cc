@@ -369,6 +369,33 @@ void Recorder::LogRate(std::chrono::steady_clock::time_point now) {
   stats_received_ = received_;
 }
 
+void Recorder::CloseAtLastFlush(const std::string& file, const std::string& failure) {
+  std::string why;
+  for (const bool with_metadata : {true, false}) {
+    try {
+      if (mcap_->failed()) mcap_->RewindToLastFlush();
+      const std::uint64_t kept = mcap_->statistics().message_count;
+      if (with_metadata) {
+        WriteRecorderMetadata(
+            {{"failure", failure}, {"unwritten", std::to_string(file_messages_ - kept)}});
+      }
+      mcap_->Close();
+      mcap_.reset();
+      spdlog::error(
+          "{} closed at its last flush, complete with its summary{}: {} messages kept of the {} "
+          "handed to its writer",
+          file, with_metadata ? "" : " (without the iac.recorder metadata)", kept, file_messages_);
+      return;
+    } catch (const std::exception& e) {
+      why = e.what();
+    }
+  }
+  spdlog::error(
+      "{} could not be closed ({}): {} messages were handed to its writer; it reads back up to "
+      "its last complete chunk (iac-tool doctor {} says what it holds)",
+      file, why, file_messages_, file);
+}
+
 void Recorder::HoldReserve() {
   const std::filesystem::path dir = std::filesystem::path(ro_.out).parent_path();
   reserve_.emplace(dir, ro_.reserve_kib * 1024);
@@ -443,6 +470,12 @@ void Recorder::CloseFile() {
     return;
   }
   if (!mcap_) return;
+  WriteRecorderMetadata({});
+  mcap_->Close();
+  mcap_.reset();
+}
+
+void Recorder::WriteRecorderMetadata(const mcap::KeyValueMap& extra) {
   const RecorderCounts c = counts();
   mcap::Metadata m;
   m.name = "iac.recorder";
@@ -454,9 +487,8 @@ void Recorder::CloseFile() {
   m.metadata["dds_lost"] = std::to_string(c.dds_lost);
   m.metadata["file_index"] = std::to_string(file_index_);
   for (const auto& [topic, n] : c.gaps_by_topic) m.metadata["gaps." + topic] = std::to_string(n);
+  for (const auto& [k, v] : extra) m.metadata[k] = v;
   mcap_->WriteMetadata(m);
-  mcap_->Close();
-  mcap_.reset();
 }
 
 bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes,
@@ -652,12 +684,9 @@ void Recorder::OnWriteFailure(const std::exception& e) {
   const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
   const std::string file = RecordingFileName(ro_.out, split, file_index_);
   const std::string failure = std::string("the recording failed: ") + e.what();
-  spdlog::error("{}", failure);
-  spdlog::error(
-      "{} messages were handed to the writer of {} before the failure; it reads back up to its "
-      "last complete chunk (iac-tool doctor {} says what it holds){}",
-      file_messages_, file, file,
-      freed ? "; " + std::to_string(freed / 1024) + " KiB of reserve freed for the logs" : "");
+  spdlog::error("{}{}", failure,
+                freed ? " (" + std::to_string(freed / 1024) + " KiB of reserve freed)" : "");
+  if (!jsonl_ && mcap_) CloseAtLastFlush(file, failure);
   std::lock_guard<std::mutex> lock(mu_);
   failure_ = failure;
   failed_.store(true);

@@ -149,9 +149,16 @@ class Recorder final : public dds::Service {
   void CloseFile();
   // Holds --reserve-kib in the recording's folder (a warning if it cannot).
   void HoldReserve();
-  // The writer thread's end after a failed write: frees the reserve, then
-  // logs what failed and what the recording still holds.
+  // Writes the iac.recorder Metadata record (the counts, and `extra`).
+  void WriteRecorderMetadata(const mcap::KeyValueMap& extra);
+  // The writer thread's end after a failed write: frees the reserve, logs
+  // what failed, then closes what it can.
   void OnWriteFailure(const std::exception& e);
+  // Cuts the MCAP file back to its last flush and ends it there with its
+  // summary (and the iac.recorder metadata with the failure, if there is
+  // room for it); if even that fails, leaves it readable up to its last
+  // complete chunk. Logs which.
+  void CloseAtLastFlush(const std::string& file, const std::string& failure);
 
   RecorderOptions ro_;
   bool jsonl_;

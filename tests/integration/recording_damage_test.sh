@@ -105,69 +105,84 @@ wait "$launcher"
 rc=$?
 [[ $rc == 1 ]] || fail "iac-stack run exited with $rc, not 1 (the recorder failed)"
 
-# ---- the recorder's error (full disk), the summary and the logs
+# ---- the recorder's error and what it closed (full disk), the summary and the logs
 if [[ "$MODE" == full-disk ]]; then
+  verdict=healthy
   line=$(grep -m1 'the recording failed' "$out/logs/recorder.log") || fail "no error in the recorder's log"
-  want="the recording failed: MCAP writer: MCAP: cannot write $rec: No space left on device \(([0-9]+) bytes free of 16777216 on $out\)"
+  want="the recording failed: MCAP writer: MCAP: cannot write $rec: No space left on device \(([0-9]+) bytes free of 16777216 on $out\) \(256 KiB of reserve freed\)"
   [[ "$line" =~ \[error\]\ $want$ ]] || fail "the recorder's error is not the one expected: $line"
   free=${BASH_REMATCH[1]}
-  echo "the recorder's error: ${line#*\[error\] } (free: $free bytes)"
-  grep -q "[0-9]* messages were handed to the writer of $rec before the failure; it reads back up to its last complete chunk" "$out/logs/recorder.log" ||
-    fail "the recorder's log lacks its last line: $(tail -3 "$out/logs/recorder.log")"
+  echo "the recorder's error: ${line#*\[error\] }"
+  closed="$rec closed at its last flush, complete with its summary: ([0-9]+) messages kept of the ([0-9]+) handed to its writer"
+  [[ "$(grep -m1 'closed at its last flush' "$out/logs/recorder.log")" =~ \[error\]\ $closed$ ]] ||
+    fail "the recorder did not close the file: $(tail -4 "$out/logs/recorder.log")"
+  kept=${BASH_REMATCH[1]} given=${BASH_REMATCH[2]}
+  # What the writer was given and is not in the file: the messages of the chunk in flight
+  # (about 150 in a 16 KiB chunk of this stack; 600 at most here).
+  ((kept > 0 && given >= kept && given - kept <= 600)) || fail "$kept messages kept of $given"
+  echo "messages: $given handed to the writer, $kept kept (free at the failure: $free bytes)"
   grep -qxF "error        recorder: ${line#*\[error\] }" "$out/summary.txt" ||
     fail "summary.txt does not quote the error: $(grep '^error' "$out/summary.txt")"
+else
+  verdict=truncated
 fi
 [[ -s "$out/summary.txt" && -s "$out/summary.json" ]] || fail "no summary in $out"
-/usr/bin/python3 - "$out/summary.json" "$MODE" <<'PY' || fail "summary.json: $(head -c 1500 "$out/summary.json")"
+/usr/bin/python3 - "$out/summary.json" "$MODE" "$verdict" <<'PY' || fail "summary.json: $(head -c 1500 "$out/summary.json")"
 import json, sys
 s = json.load(open(sys.argv[1]))
 assert s["status"] == "failed", s["status"]
-assert s["recording_check"]["verdict"] == "truncated", s["recording_check"]
+assert s["recording_check"]["verdict"] == sys.argv[3], s["recording_check"]
 assert s["recorded"]["transitions"] == s["recording_check"]["steps"] > 0, s["recorded"]
 assert s["exit_status"]["recorder"] == (1 if sys.argv[2] == "full-disk" else 137), s["exit_status"]
 PY
 tail -n 1 "$out/summary.txt" | grep -q '^exit status \|^error ' || fail "summary.txt is not whole"
-grep -q "^recording .*damaged: cut short at byte" "$out/summary.txt" || fail "summary.txt: $(cat "$out/summary.txt")"
+if [[ "$MODE" == full-disk ]]; then
+  grep -q "^recording .* bytes): healthy$" "$out/summary.txt" || fail "summary.txt: $(cat "$out/summary.txt")"
+else
+  grep -q "^recording .*damaged: cut short at byte" "$out/summary.txt" || fail "summary.txt: $(cat "$out/summary.txt")"
+fi
 for s in recorder predictor assessor selector world_bridge; do
   head -n 1 "$out/logs/$s.log" | grep -q "^# " || fail "the log of $s lost its first line"
 done
 [[ ! -e "$out/.summary-reserve" ]] || fail "the launcher's reserve is left behind"
 
-# ---- doctor, info and export of the cut recording
+# ---- doctor, info and export of the recording
 "$TOOL" doctor "$rec" >"$work/doctor.txt" 2>"$work/doctor.err"
 rc=$?
-[[ $rc == 1 ]] || fail "doctor exited with $rc, not 1: $(cat "$work/doctor.txt")"
-grep -q "^verdict    damaged: cut short at byte [0-9]* of $(stat -c %s "$rec") " "$work/doctor.txt" ||
-  fail "doctor: $(cat "$work/doctor.txt")"
 "$TOOL" doctor --json "$rec" >"$work/doctor.json" 2>/dev/null
-read -r steps_read first last lost < <(/usr/bin/python3 -c '
+read -r steps_read first last lost messages < <(/usr/bin/python3 -c '
 import json, sys
 d = json.load(open(sys.argv[1]))
-print(d["steps"], d["first_step"], d["last_step"], d["bytes"] - d["readable_end"])' "$work/doctor.json")
+print(d["steps"], d["first_step"], d["last_step"], d["bytes"] - d["readable_end"], d["messages"])' "$work/doctor.json")
 ((steps_read > 100 && first == 0 && last == steps_read - 1)) ||
   fail "doctor read steps $first..$last ($steps_read): not 0..K-1"
-# What is lost is the record in flight: one 16 KiB chunk and its message indexes at most.
-((lost <= 20 * 1024)) || fail "$lost bytes after the last complete record"
-messages=$(/usr/bin/python3 -c 'import json, sys; print(json.load(open(sys.argv[1]))["messages"])' "$work/doctor.json")
-if [[ "$MODE" == kill ]]; then
+if [[ "$MODE" == full-disk ]]; then
+  [[ $rc == 0 ]] || fail "doctor exited with $rc, not 0: $(cat "$work/doctor.txt")"
+  grep -qx "verdict    healthy" "$work/doctor.txt" || fail "doctor: $(cat "$work/doctor.txt")"
+  ((messages == kept)) || fail "doctor read $messages messages, the recorder kept $kept"
+  "$TOOL" info "$rec" >"$work/info.txt" 2>"$work/info.err" || fail "info: $(cat "$work/info.err")"
+  grep -q "unwritten.*$((given - kept))" "$work/info.txt" || fail "info lacks the unwritten count: $(cat "$work/info.txt")"
+  grep -qF "No space left on device" "$work/info.txt" || fail "info lacks the failure: $(cat "$work/info.txt")"
+  "$TOOL" export "$rec" --runner-layout "$work/export" >"$work/export.txt" 2>"$work/export.err" ||
+    fail "export: $(cat "$work/export.err")"
+  [[ ! -s "$work/export.err" ]] || fail "export warned: $(cat "$work/export.err")"
+else
+  [[ $rc == 1 ]] || fail "doctor exited with $rc, not 1: $(cat "$work/doctor.txt")"
+  grep -q "^verdict    damaged: cut short at byte [0-9]* of $(stat -c %s "$rec") " "$work/doctor.txt" ||
+    fail "doctor: $(cat "$work/doctor.txt")"
+  # What is lost is the record in flight: one 16 KiB chunk and its message indexes at most.
+  ((lost <= 20 * 1024)) || fail "$lost bytes after the last complete record"
   # Nothing on disk before the kill is lost: every message read from the copy is read now.
   before=$("$TOOL" doctor --json "$work/before-kill.mcap" 2>/dev/null |
     /usr/bin/python3 -c 'import json, sys; print(json.load(sys.stdin)["messages"])')
   ((before > 0 && messages >= before)) || fail "$messages messages read, $before before the kill"
   echo "messages: $before on disk before the kill, $messages after"
-else
-  # What the writer was given and is not readable: the messages of the chunk in flight
-  # (about 150 in a 16 KiB chunk of this stack; 600 at most here).
-  given=$(sed -n 's/.*\[error\] \([0-9]*\) messages were handed to the writer of .*/\1/p' "$out/logs/recorder.log")
-  ((given >= messages && given - messages <= 600)) ||
-    fail "the writer had $given messages, $messages are readable"
-  echo "messages: $given given to the writer, $messages readable"
+  "$TOOL" info "$rec" >/dev/null 2>"$work/info.err" && fail "info exited 0 on a cut recording"
+  grep -q "is cut short .*readable up to its last complete chunk" "$work/info.err" || fail "info: $(cat "$work/info.err")"
+  "$TOOL" export "$rec" --runner-layout "$work/export" >"$work/export.txt" 2>"$work/export.err" ||
+    fail "export: $(cat "$work/export.err")"
+  grep -q "is cut short" "$work/export.err" || fail "export did not warn: $(cat "$work/export.err")"
 fi
-"$TOOL" info "$rec" >/dev/null 2>"$work/info.err" && fail "info exited 0 on a cut recording"
-grep -q "is cut short .*readable up to its last complete chunk" "$work/info.err" || fail "info: $(cat "$work/info.err")"
-"$TOOL" export "$rec" --runner-layout "$work/export" >"$work/export.txt" 2>"$work/export.err" ||
-  fail "export: $(cat "$work/export.err")"
-grep -q "is cut short" "$work/export.err" || fail "export did not warn: $(cat "$work/export.err")"
 "$BUILD/services/runner/iac-run" --config "$out/experiment.json" --set steps=$((steps_read + 10)) \
   --out "$work/ref" -q >/dev/null 2>&1 || fail "iac-run"
 # A row needs the step's prediction error too, which may trail its transition.
@@ -179,5 +194,5 @@ for f in trace.csv splits.csv; do
     fail "$f is not a prefix of iac-run's: $(head -n "$n" "$work/ref/$f" | diff - "$work/export/$f" | head -4)"
 done
 cat "$work/doctor.txt"
-echo "ok ($MODE): cut at $((last + 1)) steps, $lost bytes lost; $rows steps and" \
+echo "ok ($MODE): $((last + 1)) steps recorded, $lost bytes lost; $rows steps and" \
   "$(($(wc -l <"$work/export/splits.csv") - 1)) split lines equal iac-run's; summary and logs whole"
