@@ -302,6 +302,16 @@ void McapWriter::RewindToLastFlush() {
   failure_.clear();
 }
 
+void McapWriter::Abandon() {
+  if (state_ == State::kClosed) return;
+  try {
+    sink_->Close();
+  } catch (const std::exception&) {
+    // Nothing more can be done with this file.
+  }
+  state_ = State::kClosed;
+}
+
 void McapWriter::Close() {
   if (state_ == State::kClosed) return;
   if (state_ == State::kFailed) {

@@ -103,6 +103,11 @@ class McapWriter {
   // Throws McapError, and stays failed, when nothing was flushed yet or the
   // sink cannot be cut back.
   void RewindToLastFlush();
+  // Closes the sink as it is, without Data End or summary (a reader finds
+  // the file cut short after its last record); for a writer that cannot
+  // Close() (after RewindToLastFlush: a file that ends at its last flush).
+  // Further calls do nothing; errors are dropped.
+  void Abandon();
 
   // Statistics of what was written so far (the open chunk included).
   const Statistics& statistics() const { return stats_; }

@@ -390,10 +390,30 @@ void Recorder::CloseAtLastFlush(const std::string& file, const std::string& fail
       why = e.what();
     }
   }
+  try {  // what the attempts wrote goes: the file ends at its last flush
+    if (mcap_->failed()) mcap_->RewindToLastFlush();
+  } catch (const std::exception&) {
+    // Then it ends inside the record being written; the reader stops before it.
+  }
+  mcap_->Abandon();
+  mcap_.reset();
   spdlog::error(
       "{} could not be closed ({}): {} messages were handed to its writer; it reads back up to "
       "its last complete chunk (iac-tool doctor {} says what it holds)",
       file, why, file_messages_, file);
+}
+
+void Recorder::KeepRoomForTheSummary() {
+  if (!mcap_ || !reserve_ || !reserve_->held()) return;
+  const std::uint64_t want = ro_.reserve_kib * 1024 + 200 * mcap_->chunk_indexes().size();
+  if (want <= reserve_->bytes()) return;
+  if (!reserve_->GrowTo(want + 64 * 1024) && !reserve_warned_) {
+    reserve_warned_ = true;
+    spdlog::warn(
+        "cannot grow the disk space held back for the summary to {} KiB: the disk is "
+        "nearly full",
+        (want + 64 * 1024) / 1024);
+  }
 }
 
 void Recorder::HoldReserve() {
@@ -659,6 +679,7 @@ void Recorder::WriterLoop() {
       ProcessWork(work);
       const auto now = std::chrono::steady_clock::now();
       FlushIfDue(now);
+      KeepRoomForTheSummary();
       LogProgress(now);
       if (!stop && SplitDue(ro_, file_messages_, McapBytes(),
                             std::chrono::duration<double>(now - file_opened_).count())) {

@@ -149,6 +149,10 @@ class Recorder final : public dds::Service {
   void CloseFile();
   // Holds --reserve-kib in the recording's folder (a warning if it cannot).
   void HoldReserve();
+  // Grows the reserve with the summary the open file will need: 200 bytes
+  // more for each chunk (a Chunk Index with the message index offsets of
+  // ten channels takes some 190).
+  void KeepRoomForTheSummary();
   // Writes the iac.recorder Metadata record (the counts, and `extra`).
   void WriteRecorderMetadata(const mcap::KeyValueMap& extra);
   // The writer thread's end after a failed write: frees the reserve, logs
@@ -156,8 +160,8 @@ class Recorder final : public dds::Service {
   void OnWriteFailure(const std::exception& e);
   // Cuts the MCAP file back to its last flush and ends it there with its
   // summary (and the iac.recorder metadata with the failure, if there is
-  // room for it); if even that fails, leaves it readable up to its last
-  // complete chunk. Logs which.
+  // room for it); if even that fails, leaves it ending at its last flush,
+  // readable up to its last complete chunk. Logs which.
   void CloseAtLastFlush(const std::string& file, const std::string& failure);
 
   RecorderOptions ro_;
@@ -193,6 +197,7 @@ class Recorder final : public dds::Service {
   std::map<std::pair<std::uint32_t, std::uint32_t>, SeqState> seq_;
   std::unique_ptr<mcap::McapWriter> mcap_;
   std::optional<SpaceReserve> reserve_;  // writer thread (after the constructor)
+  bool reserve_warned_ = false;
   std::FILE* jsonl_file_ = nullptr;
   std::vector<char> jsonl_buf_;
   std::vector<std::uint16_t> channel_of_;  // topic index -> channel id in the open file

@@ -41,6 +41,14 @@ SpaceReserve::SpaceReserve(const std::filesystem::path& dir, std::uint64_t bytes
 
 SpaceReserve::~SpaceReserve() { Release(); }
 
+bool SpaceReserve::GrowTo(std::uint64_t bytes) {
+  if (fd_ < 0) return false;
+  if (bytes <= bytes_) return true;
+  if (::posix_fallocate(fd_, 0, static_cast<off_t>(bytes)) != 0) return false;
+  bytes_ = bytes;
+  return true;
+}
+
 std::uint64_t SpaceReserve::Release() {
   if (fd_ < 0) return 0;
   ::close(fd_);

@@ -25,6 +25,9 @@ class SpaceReserve {
   bool held() const { return fd_ >= 0; }
   std::uint64_t bytes() const { return held() ? bytes_ : 0; }
   const std::string& problem() const { return problem_; }
+  // Holds `bytes` in all (more than now); false, holding what it held, if
+  // the file system refuses (or nothing is held).
+  bool GrowTo(std::uint64_t bytes);
   // Frees the space; returns how many bytes were freed (0 if none was held).
   std::uint64_t Release();
 

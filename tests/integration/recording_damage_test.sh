@@ -109,9 +109,10 @@ rc=$?
 if [[ "$MODE" == full-disk ]]; then
   verdict=healthy
   line=$(grep -m1 'the recording failed' "$out/logs/recorder.log") || fail "no error in the recorder's log"
-  want="the recording failed: MCAP writer: MCAP: cannot write $rec: No space left on device \(([0-9]+) bytes free of 16777216 on $out\) \(256 KiB of reserve freed\)"
+  want="the recording failed: MCAP writer: MCAP: cannot write $rec: No space left on device \(([0-9]+) bytes free of 16777216 on $out\) \(([0-9]+) KiB of reserve freed\)"
   [[ "$line" =~ \[error\]\ $want$ ]] || fail "the recorder's error is not the one expected: $line"
-  free=${BASH_REMATCH[1]}
+  free=${BASH_REMATCH[1]} freed=${BASH_REMATCH[2]}
+  ((freed >= 256)) || fail "only $freed KiB of reserve freed"
   echo "the recorder's error: ${line#*\[error\] }"
   closed="$rec closed at its last flush, complete with its summary: ([0-9]+) messages kept of the ([0-9]+) handed to its writer"
   [[ "$(grep -m1 'closed at its last flush' "$out/logs/recorder.log")" =~ \[error\]\ $closed$ ]] ||
@@ -120,7 +121,7 @@ if [[ "$MODE" == full-disk ]]; then
   # What the writer was given and is not in the file: the messages of the chunk in flight
   # (about 150 in a 16 KiB chunk of this stack; 600 at most here).
   ((kept > 0 && given >= kept && given - kept <= 600)) || fail "$kept messages kept of $given"
-  echo "messages: $given handed to the writer, $kept kept (free at the failure: $free bytes)"
+  echo "messages: $given handed to the writer, $kept kept (free at the failure: $free bytes; reserve freed: $freed KiB)"
   grep -qxF "error        recorder: ${line#*\[error\] }" "$out/summary.txt" ||
     fail "summary.txt does not quote the error: $(grep '^error' "$out/summary.txt")"
 else

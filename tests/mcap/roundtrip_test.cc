@@ -400,6 +400,47 @@ TEST(WriterTest, RewindNeedsAFlushFirst) {
   ASSERT_TRUE(w.failed());
   EXPECT_THROW(w.RewindToLastFlush(), McapError);
   EXPECT_TRUE(w.failed());
+  w.Abandon();
+  EXPECT_FALSE(w.failed());
+  w.Abandon();  // nothing more
+}
+
+// Tests that a rewound writer that cannot close abandons the file at its
+// last flush: a reader finds it cut short there, every flushed chunk whole.
+TEST(WriterTest, AbandonAfterARewindLeavesTheFileAtItsLastFlush) {
+  const Sample full = WriteSample(TestOptions(true, Compression::kNone, 1024), 200, 6, false);
+  std::vector<std::uint8_t> kept;
+  McapWriter w(std::make_unique<FailingSink>(&kept, full.bytes.size() / 2),
+               TestOptions(true, Compression::kNone, 1024));
+  const std::uint16_t s1 = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
+  const std::uint16_t s2 =
+      w.AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
+  w.AddChannel(s1, "iac/transition", "cdr", full.channels[0].metadata);
+  w.AddChannel(s2, "iac/learning_progress", "cdr", full.channels[1].metadata);
+  w.AddChannel(0, "iac/raw", "cdr", {});
+  EXPECT_THROW(
+      {
+        for (const Msg& m : full.messages)
+          w.Write(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data});
+      },
+      McapError);
+  w.RewindToLastFlush();
+  const std::size_t cut = kept.size();
+  EXPECT_THROW(w.Close(), McapError);  // still no room for the summary
+  w.RewindToLastFlush();
+  w.Abandon();
+  ASSERT_EQ(kept.size(), cut);
+  McapReader r = McapReader::FromBytes(kept);
+  ScanStatus st;
+  const std::vector<Msg> got = ReadAll(r, &st);
+  EXPECT_EQ(st.end, ScanStatus::End::kTruncated) << st.ToString();
+  EXPECT_EQ(st.offset, cut);
+  std::vector<Msg> expected;
+  for (const Msg& m : full.messages) {
+    if (m.complete_at <= cut) expected.push_back(m);
+  }
+  ASSERT_FALSE(expected.empty());
+  EXPECT_EQ(got, expected);
 }
 
 // Tests that a recording process killed with SIGKILL leaves a file that

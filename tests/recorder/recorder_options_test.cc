@@ -124,8 +124,8 @@ TEST(SpaceReserveTest, HoldsItsBytesUnnamedAndFreesThemOnce) {
 }
 
 // Tests, on a 1 MiB tmpfs of its own (root only), that the bytes are taken
-// from the file system and given back, and that a reserve bigger than the
-// free space is refused with the reason.
+// from the file system (as it grows too) and given back, and that a reserve
+// bigger than the free space is refused with the reason.
 TEST(SpaceReserveTest, TakesItsBytesFromTheFileSystem) {
   const auto dir = std::filesystem::path(::testing::TempDir()) / "reserve-tmpfs";
   std::filesystem::create_directories(dir);
@@ -142,7 +142,13 @@ TEST(SpaceReserveTest, TakesItsBytesFromTheFileSystem) {
     SpaceReserve r(dir, 256 * 1024);
     ASSERT_TRUE(r.held()) << r.problem();
     EXPECT_EQ(FreeBytes(dir), free - 256 * 1024);
-    r.Release();
+    EXPECT_TRUE(r.GrowTo(512 * 1024));
+    EXPECT_EQ(r.bytes(), 512u * 1024);
+    EXPECT_EQ(FreeBytes(dir), free - 512 * 1024);
+    EXPECT_FALSE(r.GrowTo(2 * 1024 * 1024));  // more than the file system holds
+    EXPECT_EQ(r.bytes(), 512u * 1024);
+    EXPECT_TRUE(r.held());
+    EXPECT_EQ(r.Release(), 512u * 1024);
     EXPECT_EQ(FreeBytes(dir), free);
     const SpaceReserve big(dir, 2 * 1024 * 1024);
     EXPECT_FALSE(big.held());
