@@ -51,7 +51,7 @@ set_tests_properties(shard_hosts_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 30
 add_test(NAME stack_replica_kill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
-# iac-stack run whose recording is cut short, by a full 4 MiB tmpfs (root;
+# iac-stack run whose recording is ended by a full 16 MiB tmpfs (root;
 # SKIP 77 when it cannot be mounted) or a SIGKILLed recorder: the error, the
 # summary, the logs, doctor, and the export against iac-run (docs/deploy.md).
 add_test(NAME recording_full_disk

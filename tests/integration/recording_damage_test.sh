@@ -6,17 +6,19 @@
 #       with the reason when it cannot be mounted)
 #   recording_damage_test.sh BUILD_DIR kill        the recorder is SIGKILLed
 #       once the stack is up and its file holds 300 KiB
-# Either way the run fails (exit 1), and then:
+# Either way the run fails (exit 1), summary.txt and summary.json are
+# written whole, every service's log is there, and `iac-tool export
+# --runner-layout` gives a trace.csv and splits.csv that are prefixes, byte
+# for byte, of those of iac-run with the same config (the stack's
+# experiment.json): steps 0..K-1, 100 at least (a row also needs the step's
+# prediction error). Then:
 # - full-disk: the recorder's log has the exact error, naming the file and
-#   the free space of its file system, and the summary quotes it;
-# - summary.txt and summary.json are written whole, and every service's log
-#   is there;
-# - `iac-tool doctor` exits 1 and says where the file was cut and what is
-#   readable: steps 0..K-1, consecutive; `info` exits 1 saying so too;
-# - `iac-tool export --runner-layout` of the cut recording warns, and its
-#   trace.csv and splits.csv are prefixes, byte for byte, of those of iac-run
-#   with the same config (the stack's experiment.json), of 100 steps at least
-#   (a row also needs the step's prediction error).
+#   the free space of its file system, and the summary quotes it; the
+#   recorder closed the file at its last flush: `doctor` finds it healthy
+#   with the messages the recorder says it kept, one chunk's fewer than it
+#   was given; `info` shows the failure;
+# - kill: `doctor` and `info` exit 1 saying it is cut short and what is
+#   readable; nothing a copy taken just before the kill holds is lost.
 set -uo pipefail
 BUILD=$1 MODE=$2
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
