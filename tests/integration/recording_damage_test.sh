@@ -124,6 +124,8 @@ if [[ "$MODE" == full-disk ]]; then
   # (about 150 in a 16 KiB chunk of this stack; 600 at most here).
   ((kept > 0 && given >= kept && given - kept <= 600)) || fail "$kept messages kept of $given"
   echo "messages: $given handed to the writer, $kept kept (free at the failure: $free bytes; reserve freed: $freed KiB)"
+  grep -q "^missed       [0-9]* samples (the recorder's count); $((given - kept)) more not written (a write failed)$" \
+    "$out/summary.txt" || fail "summary.txt lacks the unwritten samples: $(grep '^missed' "$out/summary.txt")"
   grep -qxF "error        recorder: ${line#*\[error\] }" "$out/summary.txt" ||
     fail "summary.txt does not quote the error: $(grep '^error' "$out/summary.txt")"
 else
