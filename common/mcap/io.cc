@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -9,13 +10,30 @@
 #include <string>
 
 namespace iac::mcap {
+
+std::string FreeSpaceOf(const std::filesystem::path& path) {
+  struct statvfs st {};
+  const std::filesystem::path dir = path.has_parent_path() ? path.parent_path() : ".";
+  if (::statvfs(dir.c_str(), &st) != 0) {
+    return "free space unknown: statvfs " + dir.string() + ": " + std::strerror(errno);
+  }
+  const auto frsize = static_cast<std::uint64_t>(st.f_frsize);
+  return std::to_string(static_cast<std::uint64_t>(st.f_bavail) * frsize) + " bytes free of " +
+         std::to_string(static_cast<std::uint64_t>(st.f_blocks) * frsize) + " on " + dir.string();
+}
+
 namespace {
 
 [[noreturn]] void ThrowErrno(const std::string& what, const std::filesystem::path& path) {
-  throw McapIoError("MCAP: " + what + " " + path.string() + ": " + std::strerror(errno));
+  const int e = errno;
+  std::string text = "MCAP: " + what + " " + path.string() + ": " + std::strerror(e);
+  if (e == ENOSPC || e == EDQUOT) text += " (" + FreeSpaceOf(path) + ")";
+  throw McapIoError(text);
 }
 
 }  // namespace
+
+void Sink::TruncateTo(std::uint64_t) { throw McapIoError("MCAP: this sink cannot be cut back"); }
 
 FileSink::FileSink(const std::filesystem::path& path, Existing existing, std::size_t buffer_size)
     : path_(path), buf_(buffer_size) {
@@ -83,6 +101,13 @@ void FileSink::Close() {
   const int fd = fd_;
   fd_ = -1;
   if (::close(fd) != 0) ThrowErrno("cannot close", path_);
+}
+
+void FileSink::TruncateTo(std::uint64_t size) {
+  if (fd_ < 0) throw McapIoError("MCAP: cannot cut back the closed file " + path_.string());
+  used_ = 0;
+  if (::ftruncate(fd_, static_cast<off_t>(size)) != 0) ThrowErrno("cannot cut back", path_);
+  if (::lseek(fd_, static_cast<off_t>(size), SEEK_SET) < 0) ThrowErrno("cannot seek in", path_);
 }
 
 FileSource::FileSource(const std::filesystem::path& path) : path_(path) {

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <memory>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "common/mcap/records.h"
@@ -20,6 +21,10 @@ class McapIoError : public McapError {
  public:
   using McapError::McapError;
 };
+
+// "N bytes free of M on DIR": what statvfs says of the file system that holds
+// `path` (DIR is its folder), for the messages of a full disk.
+std::string FreeSpaceOf(const std::filesystem::path& path);
 
 // An append-only byte sink. Write() takes all bytes or throws.
 class Sink {
@@ -33,6 +38,10 @@ class Sink {
   virtual void Sync() {}
   // Flushes and releases the underlying resource; Write() is not allowed after.
   virtual void Close() {}
+  // Drops what is buffered and cuts what was written back to its first
+  // `size` bytes; the next Write() goes there. Throws McapIoError when the
+  // sink cannot (this default).
+  virtual void TruncateTo(std::uint64_t size);
 };
 
 // A file written through a user-space buffer of `buffer_size` bytes;
@@ -53,6 +62,7 @@ class FileSink final : public Sink {
   void Flush() override;
   void Sync() override;
   void Close() override;
+  void TruncateTo(std::uint64_t size) override;
 
  private:
   void WriteAll(ByteSpan data);

@@ -3,6 +3,8 @@
 #include <fnmatch.h>
 #include <spdlog/spdlog.h>
 
+#include <cerrno>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <tuple>
@@ -10,6 +12,7 @@
 #include "common/dds/convert.h"
 #include "common/dds/json.h"
 #include "common/mcap/conventions.h"
+#include "common/mcap/io.h"
 #include "services/ddsperf.h"
 
 namespace iac::svc {
@@ -138,6 +141,7 @@ Recorder::Recorder(const dds::ServiceOptions& opts, const Experiment& config,
     throw ConfigError("--include/--exclude", "no topic left to record");
   }
   topic_counts_.assign(topics_.size(), 0);
+  HoldReserve();
   for (const auto& t : topics_) {
     if (t->record) counts_.gaps_by_topic[t->raw.name] = 0;
   }
@@ -373,6 +377,64 @@ void Recorder::LogRate(std::chrono::steady_clock::time_point now) {
   stats_received_ = received_;
 }
 
+void Recorder::CloseAtLastFlush(const std::string& file, const std::string& failure) {
+  std::string why;
+  for (const bool with_metadata : {true, false}) {
+    try {
+      if (mcap_->failed()) mcap_->RewindToLastFlush();
+      const std::uint64_t kept = mcap_->statistics().message_count;
+      if (with_metadata) {
+        WriteRecorderMetadata(
+            {{"failure", failure}, {"unwritten", std::to_string(file_messages_ - kept)}});
+      }
+      mcap_->Close();
+      mcap_.reset();
+      spdlog::error(
+          "{} closed at its last flush, complete with its summary{}: {} messages kept of the {} "
+          "handed to its writer",
+          file, with_metadata ? "" : " (without the iac.recorder metadata)", kept, file_messages_);
+      return;
+    } catch (const std::exception& e) {
+      why = e.what();
+    }
+  }
+  try {  // what the attempts wrote goes: the file ends at its last flush
+    if (mcap_->failed()) mcap_->RewindToLastFlush();
+  } catch (const std::exception&) {
+    // Then it ends inside the record being written; the reader stops before it.
+  }
+  mcap_->Abandon();
+  mcap_.reset();
+  spdlog::error(
+      "{} could not be closed ({}): {} messages were handed to its writer; it reads back up to "
+      "its last complete chunk (iac-tool doctor {} says what it holds)",
+      file, why, file_messages_, file);
+}
+
+void Recorder::KeepRoomForTheSummary() {
+  if (!mcap_ || !reserve_ || !reserve_->held()) return;
+  const std::uint64_t want = ro_.reserve_kib * 1024 + 200 * mcap_->chunk_indexes().size();
+  if (want <= reserve_->bytes()) return;
+  if (!reserve_->GrowTo(want + 64 * 1024) && !reserve_warned_) {
+    reserve_warned_ = true;
+    spdlog::warn(
+        "cannot grow the disk space held back for the summary to {} KiB: the disk is "
+        "nearly full",
+        (want + 64 * 1024) / 1024);
+  }
+}
+
+void Recorder::HoldReserve() {
+  const std::filesystem::path dir = std::filesystem::path(ro_.out).parent_path();
+  reserve_.emplace(dir, ro_.reserve_kib * 1024);
+  if (ro_.reserve_kib > 0 && !reserve_->held()) {
+    spdlog::warn(
+        "no disk space held back for the logs ({}): on a full disk they may lose their "
+        "last lines",
+        reserve_->problem());
+  }
+}
+
 void Recorder::OpenFile() {
   const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
   const std::string path = RecordingFileName(ro_.out, split, file_index_);
@@ -436,6 +498,12 @@ void Recorder::CloseFile() {
     return;
   }
   if (!mcap_) return;
+  WriteRecorderMetadata({});
+  mcap_->Close();
+  mcap_.reset();
+}
+
+void Recorder::WriteRecorderMetadata(const mcap::KeyValueMap& extra) {
   const RecorderCounts c = counts();
   mcap::Metadata m;
   m.name = "iac.recorder";
@@ -448,9 +516,8 @@ void Recorder::CloseFile() {
   m.metadata["foreign_samples"] = std::to_string(c.foreign);
   m.metadata["file_index"] = std::to_string(file_index_);
   for (const auto& [topic, n] : c.gaps_by_topic) m.metadata["gaps." + topic] = std::to_string(n);
+  for (const auto& [k, v] : extra) m.metadata[k] = v;
   mcap_->WriteMetadata(m);
-  mcap_->Close();
-  mcap_.reset();
 }
 
 bool Recorder::ExtractSequence(const Topic& t, std::span<const std::uint8_t> bytes,
@@ -544,8 +611,8 @@ void Recorder::Process(const Batch& b) {
       WriteMcapMessage(it, bytes, seq);
     }
     ++written;
+    ++file_messages_;  // each one as it goes: a failed write's log counts them exactly
   }
-  file_messages_ += written;
   std::lock_guard<std::mutex> lock(counts_mu_);
   counts_.samples += written;
 }
@@ -621,6 +688,7 @@ void Recorder::WriterLoop() {
       ProcessWork(work);
       const auto now = std::chrono::steady_clock::now();
       FlushIfDue(now);
+      KeepRoomForTheSummary();
       LogProgress(now);
       if (!stop && SplitDue(ro_, file_messages_, McapBytes(),
                             std::chrono::duration<double>(now - file_opened_).count())) {
@@ -636,11 +704,22 @@ void Recorder::WriterLoop() {
     }
     CloseFile();
   } catch (const std::exception& e) {
-    spdlog::error("the recording failed: {}", e.what());
-    std::lock_guard<std::mutex> lock(mu_);
-    failure_ = std::string("the recording failed: ") + e.what();
-    failed_.store(true);
+    OnWriteFailure(e);
   }
+}
+
+void Recorder::OnWriteFailure(const std::exception& e) {
+  // First make room for the log lines (on a full disk they would be lost).
+  const std::uint64_t freed = reserve_ ? reserve_->Release() : 0;
+  const bool split = ro_.split_mib > 0 || ro_.split_seconds > 0;
+  const std::string file = RecordingFileName(ro_.out, split, file_index_);
+  const std::string failure = std::string("the recording failed: ") + e.what();
+  spdlog::error("{}{}", failure,
+                freed ? " (" + std::to_string(freed / 1024) + " KiB of reserve freed)" : "");
+  if (!jsonl_ && mcap_) CloseAtLastFlush(file, failure);
+  std::lock_guard<std::mutex> lock(mu_);
+  failure_ = failure;
+  failed_.store(true);
 }
 
 std::deque<Recorder::Batch> Recorder::TakeWork(bool& stop) {
@@ -668,7 +747,12 @@ void Recorder::FlushIfDue(std::chrono::steady_clock::time_point now) {
   // An idle recorder still puts what it holds on disk.
   if (now - last_flush_ < (jsonl_ ? std::chrono::milliseconds(100) : flush_period)) return;
   if (jsonl_) {
-    if (std::fflush(jsonl_file_) != 0) throw std::runtime_error("cannot write '" + ro_.out + "'");
+    if (std::fflush(jsonl_file_) != 0) {
+      const int err = errno;
+      throw std::runtime_error(
+          "cannot write " + ro_.out + ": " + std::strerror(err) +
+          (err == ENOSPC || err == EDQUOT ? " (" + mcap::FreeSpaceOf(ro_.out) + ")" : ""));
+    }
   } else if (mcap_->pending_chunk_bytes() > 0) {
     mcap_->Flush();
   }
