@@ -14,6 +14,8 @@ target_link_libraries(iac_svc_world_bridge PUBLIC iac_worlds)
 add_library(iac_recovery recovery/recorded.cc)
 target_link_libraries(iac_recovery PUBLIC iac_dds_raw iac_mcap PRIVATE iac_warnings)
 target_link_libraries(iac_svc_predictor PUBLIC iac_recovery)
+target_link_libraries(iac_svc_assessor PUBLIC iac_recovery)
+target_link_libraries(iac_svc_world_bridge PUBLIC iac_recovery)
 target_sources(iac_svc_selector PRIVATE selector/resume.cc)
 
 # The recorder writes MCAP from serialized samples; it also knows ddsperf's

@@ -58,12 +58,13 @@ set_tests_properties(shard_hosts_netns PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 30
 add_test(NAME stack_replica_kill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
-# iac-stack restart: the predictor SIGKILLed mid-run and restarted rebuilds
-# its state from the recording; the selector resumes (docs/distribution.md).
-foreach(svc predictor selector)
+# iac-stack restart: each service SIGKILLed mid-run and restarted rebuilds
+# its state from the recording (the selector resumes), and a chaos run of
+# five kills; each equals iac-run (docs/distribution.md).
+foreach(svc world_bridge predictor assessor selector chaos)
   add_test(NAME stack_restart_${svc}
            COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_restart_test.sh ${PROJECT_BINARY_DIR} ${svc})
-  set_tests_properties(stack_restart_${svc} PROPERTIES TIMEOUT 200)
+  set_tests_properties(stack_restart_${svc} PROPERTIES TIMEOUT 240)
 endforeach()
 # iac-stack run --secure (DDS Security, docs/security.md) equals iac-run while a
 # participant without a certificate, and one without MotorCommand permission,

@@ -4,6 +4,7 @@
 
 #include "common/dds/convert.h"
 #include "common/iac/step.h"
+#include "services/recovery/recorded.h"
 
 namespace iac::svc {
 
@@ -12,6 +13,8 @@ using dds::TopicId;
 namespace {
 // How long an error may wait for a split or region that does not come.
 constexpr auto kPatience = std::chrono::seconds(10);
+// Steps whose progress is published again after a recovery (peers drop copies).
+constexpr std::uint64_t kRepublish = 64;
 }  // namespace
 
 Assessor::Assessor(const dds::ServiceOptions& opts, const Experiment& config)
@@ -25,9 +28,54 @@ Assessor::Assessor(const dds::ServiceOptions& opts, const Experiment& config)
       assessor_(config.progress) {
   RequireReaders(progress_writer_, TopicId::kLearningProgress);
   Defer(progress_writer_);  // --batch-ms (free-running): many a packet
+  if (!opts.recover_from.empty()) Recover();
+}
+
+void Assessor::Recover() {
+  using namespace std::chrono_literals;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
+  const std::uint64_t n = RecordedRun::Contiguous(run.errors);
+  if (n != run.errors.size()) {
+    throw std::runtime_error(opts_.recover_from + " lacks the error of step " +
+                             std::to_string(n) + " (the recorder missed it): cannot recover");
+  }
+  const std::uint64_t known = run.progress.empty() ? 0 : run.progress.rbegin()->first.first + 1;
+  hold_from_ = known > kRepublish ? known - kRepublish : 0;
+  holding_ = true;
+  recorded_ = &run.progress;
+  const auto now = std::chrono::steady_clock::now();
+  for (const auto& [step, e] : run.errors) {
+    const Pending p{e.region, e.error, e.caused_split, now};
+    const auto split = run.splits.find(step);
+    if (e.caused_split && split == run.splits.end()) {
+      errors_[step].push_back(p);  // its split comes with the latched history
+      continue;
+    }
+    if (!errors_.empty()) {
+      errors_[step].push_back(p);
+      continue;
+    }
+    ApplyStep(p, e.caused_split ? std::optional<SplitEvent>(split->second) : std::nullopt);
+  }
+  recorded_ = nullptr;
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  spdlog::info(
+      "recovered from {} in {:.2f} s: applied {} errors again, their progress equal to the "
+      "recorded one; publishing again from step {} ({} samples), and before it the latest of "
+      "{} regions",
+      opts_.recover_from, secs, next_step_, hold_from_, held_.size(), latest_.size());
 }
 
 void Assessor::Poll() {
+  if (holding_) {
+    if (state() == dds::State::kStarting) return;  // the samples wait in their readers
+    holding_ = false;
+    for (const auto& [region, h] : latest_) Publish(h.u, h.step, h.error, h.step_region, h.split);
+    for (const Held& h : held_) Publish(h.u, h.step, h.error, h.step_region, h.split);
+    held_.clear();
+    latest_.clear();
+  }
   TakeSplits();
   TakeErrors();
   Process();
@@ -50,6 +98,8 @@ void Assessor::TakeSplits() {
       dds::CheckRun(m.run_id, run_id_);
       const SplitEvent s = dds::ToSplitEvent(m);
       if (RepeatsTaken(split_copies_, m)) return;
+      if (const auto a = applied_splits_.find(s.parent); a != applied_splits_.end() && a->second == s)
+        return;  // one applied before a restart, again from the latched history
       if (split_regions_.count(s.parent)) {
         throw dds::SampleError("region " + std::to_string(s.parent) + " is already split");
       }
@@ -161,6 +211,7 @@ void Assessor::ApplyStep(const Pending& p, const std::optional<SplitEvent>& spli
   }
   if (split) {
     split_regions_.insert(split->parent);
+    applied_splits_.emplace(split->parent, *split);
     for (auto [it, end] = splits_.equal_range(split->parent); it != end;) {
       if (it->second.step != split->step) {
         Refuse(TopicId::kRegionSplit, it->second.step, "a second split of the region");
@@ -185,6 +236,23 @@ void Assessor::ApplyStep(const Pending& p, const std::optional<SplitEvent>& spli
 
 void Assessor::Publish(const ProgressUpdate& u, std::uint64_t step, double error,
                        RegionId step_region, bool split) {
+  if (recorded_) {  // recovering
+    const auto it = recorded_->find({step, u.region});
+    if (it != recorded_->end() && it->second != u.progress) {
+      throw std::runtime_error("recovery diverged at step " + std::to_string(step) +
+                               ": the progress of region " + std::to_string(u.region) +
+                               " differs from the recorded one");
+    }
+  }
+  if (holding_) {
+    const Held h{u, step, error, step_region, split};
+    if (step >= hold_from_) {
+      held_.push_back(h);
+    } else {
+      latest_.insert_or_assign(u.region, h);
+    }
+    return;
+  }
   iac_msgs_LearningProgress m{};
   m.region = u.region;
   m.run_id = dds::Str(run_id_);

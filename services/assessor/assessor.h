@@ -56,6 +56,22 @@ class Assessor final : public dds::Service {
   bool Usable(std::uint64_t step, const Pending& p, const SplitEvent** split);
   void Publish(const ProgressUpdate& u, std::uint64_t step, double error, RegionId step_region,
                bool split);
+  // --recover-from: applies the recorded errors and splits again, checking
+  // each progress against the recorded one, and holds the progress of the
+  // last kRepublish recorded steps, and each region's latest before them
+  // (what a restarted selector resumes from), to publish once ready; a
+  // recorded error whose split is not recorded waits for it (splits are
+  // latched).
+  void Recover();
+
+  // One LearningProgress held back during a recovery.
+  struct Held {
+    ProgressUpdate u;
+    std::uint64_t step;
+    double error;
+    RegionId step_region;
+    bool split;
+  };
 
   dds::Topic<iac_msgs_PredictionError> error_topic_;
   dds::Reader<iac_msgs_PredictionError> error_reader_;
@@ -70,6 +86,14 @@ class Assessor final : public dds::Service {
   std::map<std::uint64_t, std::vector<Pending>> errors_;  // by step
   std::multimap<RegionId, SplitEvent> splits_;            // received, not yet applied, by parent
   std::uint64_t next_step_ = 0;
+  std::map<RegionId, SplitEvent> applied_splits_;  // by parent: a latched copy is dropped
+  // While recovering: the recorded progress to check against, and where
+  // publishing starts again.
+  const std::map<std::pair<std::uint64_t, RegionId>, double>* recorded_ = nullptr;
+  std::uint64_t hold_from_ = 0;
+  std::vector<Held> held_;
+  std::map<RegionId, Held> latest_;  // each region's before hold_from_ (the latched state)
+  bool holding_ = false;             // latest_, then held_, are published once ready
 };
 
 }  // namespace iac::svc

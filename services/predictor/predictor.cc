@@ -64,10 +64,14 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
 void Predictor::Poll() {
   TakeSpec();
   if (!shard_) return;  // the peers' samples wait in their readers
-  if (!pending_.empty()) {
+  if (!pending_.empty() || !pending_splits_.empty()) {
     if (state() == dds::State::kStarting) return;  // the transitions wait in their reader
+    for (const SplitEvent& sp : pending_splits_) PublishSplit(sp, nullptr);
+    for (const auto& [region, st] : pending_stats_) PublishStats(st);
     for (const ShardOutput& out : pending_) Publish(out);
     pending_.clear();
+    pending_splits_.clear();
+    pending_stats_.clear();
   }
   TakeTransitions();
   TakePeers();
@@ -132,14 +136,24 @@ void Predictor::Recover() {
       }
       ++checked;
     }
-    if (out.outcome.step >= from) pending_.push_back(out);
+    if (out.outcome.step >= from) {
+      pending_.push_back(out);
+      return;
+    }
+    if (r.split) pending_splits_.push_back(*r.split);
+    for (std::size_t i = 0; i < out.outcome.updates.size(); ++i) {
+      Stats st = StatsOf(out, i);
+      pending_stats_[st.region] = std::move(st);
+    }
   });
   set_step(shard_->next_step());
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   spdlog::info(
       "recovered from {} in {:.2f} s: relearnt {} transitions, {} errors equal the recorded "
-      "ones; publishing again from step {} ({} steps)",
-      opts_.recover_from, secs, n, checked, from, pending_.size());
+      "ones; publishing again from step {} ({} steps), and before it {} splits and the "
+      "statistics of {} regions",
+      opts_.recover_from, secs, n, checked, from, pending_.size(), pending_splits_.size(),
+      pending_stats_.size());
 }
 
 template <class T, class Fn>
@@ -184,15 +198,7 @@ void Predictor::Publish(const ShardOutput& out) {
   if (state() == dds::State::kReady) SetState(dds::State::kRunning);
   // The split first, so that the assessor, which needs it to apply the error
   // that caused it, rarely has to wait.
-  if (r.split) {
-    iac_msgs_RegionSplit s = dds::ToSample(*r.split, run_id_);
-    if (sharded()) {
-      s.left_owners = dds::U32Seq(out.left_owners);
-      s.right_owners = dds::U32Seq(out.right_owners);
-    }
-    split_writer_.Write(s);
-    CountPublished();
-  }
+  if (r.split) PublishSplit(*r.split, &out);
   for (const Handover& h : out.handovers) {
     handover_writer_.Write(dds::HandoverSample(h, run_id_).sample);
     CountPublished();
@@ -207,19 +213,34 @@ void Predictor::Publish(const ShardOutput& out) {
   e.caused_split = r.split.has_value();
   error_writer_.Write(e);
   CountPublished();
-  const std::uint32_t samples = r.split ? 3 : 1;
-  for (std::size_t i = 0; i < out.outcome.updates.size(); ++i) PublishStats(out, i, samples);
+  for (std::size_t i = 0; i < out.outcome.updates.size(); ++i) PublishStats(StatsOf(out, i));
 }
 
-void Predictor::PublishStats(const ShardOutput& out, std::size_t i, std::uint32_t step_samples) {
+void Predictor::PublishSplit(const SplitEvent& sp, const ShardOutput* out) {
+  iac_msgs_RegionSplit s = dds::ToSample(sp, run_id_);
+  if (sharded() && out) {
+    s.left_owners = dds::U32Seq(out->left_owners);
+    s.right_owners = dds::U32Seq(out->right_owners);
+  }
+  split_writer_.Write(s);
+  CountPublished();
+}
+
+Predictor::Stats Predictor::StatsOf(const ShardOutput& out, std::size_t i) {
   const RegionUpdate& u = out.outcome.updates[i];
+  return Stats{u.value.region, out.outcome.step, out.exemplars[i],
+               std::vector<float>(u.mean_outcome.begin(), u.mean_outcome.end()),
+               out.result.split ? 3u : 1u};
+}
+
+void Predictor::PublishStats(const Stats& st) {
   iac_msgs_RegionStats s{};
-  s.region = u.value.region;
+  s.region = st.region;
   s.run_id = dds::Str(run_id_);
-  s.step = out.outcome.step;
-  s.exemplars = out.exemplars[i];
-  s.mean_outcome = dds::FloatSeq(u.mean_outcome);
-  s.step_samples = step_samples;
+  s.step = st.step;
+  s.exemplars = st.exemplars;
+  s.mean_outcome = dds::FloatSeq(st.mean_outcome);
+  s.step_samples = st.step_samples;
   stats_writer_.Write(s);
   CountPublished();
 }

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -42,10 +43,21 @@ class Predictor final : public dds::Service {
   void TakePeers();
   // --recover-from: relearns the run so far from the recording (checking
   // each error against the recorded one) and keeps the outputs of its last
-  // kRepublish recorded steps, and of any later one, to publish once ready.
+  // kRepublish recorded steps, and of any later one, to publish once ready;
+  // of the earlier steps, every split and each region's latest statistics,
+  // so that the latched history a restarted selector resumes from is whole.
   void Recover();
   void Publish(const ShardOutput& out);
-  void PublishStats(const ShardOutput& out, std::size_t i, std::uint32_t step_samples);
+  // The RegionStats of one region after a step.
+  struct Stats {
+    RegionId region = 0;
+    std::uint64_t step = 0, exemplars = 0;
+    std::vector<float> mean_outcome;
+    std::uint32_t step_samples = 1;
+  };
+  static Stats StatsOf(const ShardOutput& out, std::size_t i);
+  void PublishStats(const Stats& st);
+  void PublishSplit(const SplitEvent& s, const ShardOutput* out);
   bool sharded() const { return layout_.count > 1; }
 
   ShardLayout layout_;
@@ -70,6 +82,8 @@ class Predictor final : public dds::Service {
   std::unique_ptr<Shard> shard_;
   std::uint64_t steps_ = 0;  // steps the world will make (0: unbounded)
   std::vector<ShardOutput> pending_;  // recovered outputs, published once ready
+  std::vector<SplitEvent> pending_splits_;   // ... and the earlier steps' splits
+  std::map<RegionId, Stats> pending_stats_;  // ... and each region's latest statistics
 };
 
 }  // namespace iac::svc

@@ -19,10 +19,12 @@ auto Copy(const Seq& s) {
   return std::vector<V>(s._buffer, s._buffer + s._length);
 }
 
-// Keeps `v` for `step` in `m`, or checks it equals the one kept.
-template <class M, class V>
-void Keep(M& m, std::uint64_t step, V v, const char* what, const std::filesystem::path& path) {
-  const auto [it, fresh] = m.emplace(step, std::move(v));
+// Keeps `v` under `key` in `m`, or checks it equals the one kept (`step`
+// names it in the error).
+template <class M, class K, class V>
+void Keep(M& m, K key, V v, const char* what, std::uint64_t step,
+          const std::filesystem::path& path) {
+  const auto [it, fresh] = m.emplace(key, v);
   if (!fresh && !(it->second == v)) {
     throw std::runtime_error(path.string() + ": two different " + what + " samples of step " +
                              std::to_string(step));
@@ -42,21 +44,32 @@ RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string
         const auto& m = d.as<iac_msgs_Transition>();
         if (dds::View(m.run_id) != run_id) return true;
         Keep(run.transitions, m.step, RecordedTransition{Copy(m.sm), Copy(m.s_next)},
-             "transition", path);
+             "transition", m.step, path);
       } else if (topic == "iac/prediction_error") {
         dds::DecodedSample d(&iac_msgs_PredictionError_desc, v.message.data);
         const auto& m = d.as<iac_msgs_PredictionError>();
         if (dds::View(m.run_id) != run_id) return true;
         Keep(run.errors, m.step,
              RecordedError{m.region, m.error, m.progress, m.mean_error, m.caused_split}, "error",
-             path);
+             m.step, path);
       } else if (topic == "iac/motor_command") {
         dds::DecodedSample d(&iac_msgs_MotorCommand_desc, v.message.data);
         const auto& m = d.as<iac_msgs_MotorCommand>();
         if (dds::View(m.run_id) != run_id) return true;
         Keep(run.commands, m.step,
              RecordedCommand{Copy(m.values), m.policy_draws, Copy(m.policy_visits)}, "command",
-             path);
+             m.step, path);
+      } else if (topic == "iac/region_split") {
+        dds::DecodedSample d(&iac_msgs_RegionSplit_desc, v.message.data);
+        const auto& m = d.as<iac_msgs_RegionSplit>();
+        if (dds::View(m.run_id) != run_id) return true;
+        Keep(run.splits, m.step, dds::ToSplitEvent(m), "split", m.step, path);
+      } else if (topic == "iac/learning_progress") {
+        dds::DecodedSample d(&iac_msgs_LearningProgress_desc, v.message.data);
+        const auto& m = d.as<iac_msgs_LearningProgress>();
+        if (dds::View(m.run_id) != run_id) return true;
+        Keep(run.progress, std::make_pair(m.step, static_cast<RegionId>(m.region)), m.progress,
+             "learning progress", m.step, path);
       } else {
         return true;
       }
@@ -78,7 +91,8 @@ RecordedRun ReadSettledRun(const std::filesystem::path& path, const std::string&
     std::this_thread::sleep_for(settle);
     RecordedRun now = ReadRecordedRun(path, run_id);
     const auto size = [](const RecordedRun& r) {
-      return std::make_tuple(r.transitions.size(), r.errors.size(), r.commands.size());
+      return std::make_tuple(r.transitions.size(), r.errors.size(), r.commands.size(),
+                             r.splits.size(), r.progress.size());
     };
     if (size(now) == size(last)) return now;
     if (std::chrono::steady_clock::now() >= end) {

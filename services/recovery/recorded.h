@@ -37,6 +37,9 @@ struct RecordedRun {
   std::map<std::uint64_t, RecordedTransition> transitions;  // by step
   std::map<std::uint64_t, RecordedError> errors;
   std::map<std::uint64_t, RecordedCommand> commands;
+  std::map<std::uint64_t, SplitEvent> splits;  // by step (at most one a step)
+  // LearningProgress values, by (step, region).
+  std::map<std::pair<std::uint64_t, RegionId>, double> progress;
   std::uint64_t messages = 0;  // of the run, read
   std::string scan_end;        // how the scan ended (a file still being written ends cut)
 

@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "common/dds/convert.h"
+#include "services/recovery/recorded.h"
 
 namespace iac::svc {
 
@@ -43,10 +44,23 @@ WorldBridge::WorldBridge(const dds::ServiceOptions& opts, const Experiment& conf
   CountPublished();
   spdlog::info("world '{}' (seed {}): {} motors, {} sensors, {} steps", spec.name, config.seed,
                spec.motor_dim(), spec.sensor_dim(), steps_);
+  if (!opts.recover_from.empty()) Recover();
 }
 
 void WorldBridge::Poll() {
   TakeStatus();
+  if (recovered_ && state() == dds::State::kReady) {  // once the readers are matched
+    SetState(dds::State::kRunning);
+    for (std::size_t i = 0; i < unrecorded_.size(); ++i) {
+      WriteTransition(unrecorded_from_ + i, unrecorded_[i].first, unrecorded_[i].second);
+    }
+    unrecorded_.clear();
+    if (t_ == steps_) {
+      FinishRun();
+    } else {
+      PublishSensors();
+    }
+  }
   MaybeStart();
   TakeCommands();
 }
@@ -129,24 +143,72 @@ void WorldBridge::CheckCommand(const iac_msgs_MotorCommand& m) const {
 }
 
 void WorldBridge::Execute(const iac_msgs_MotorCommand& m) {
-  const auto action = dds::Values(m.values);
+  Execute(dds::Values(m.values), m.policy_draws, dds::Values(m.policy_visits));
+}
+
+void WorldBridge::Execute(std::span<const float> action, std::uint64_t policy_draws,
+                          std::span<const std::uint64_t> policy_visits) {
   std::copy(action.begin(), action.end(), sm_.begin());
   std::copy(s_.begin(), s_.end(),
             sm_.begin() + static_cast<std::ptrdiff_t>(world_->spec().motor_dim()));
   world_->Act(action);
-  policy_draws_ = m.policy_draws;
-  const auto visits = dds::Values(m.policy_visits);
-  policy_visits_.assign(visits.begin(), visits.end());
+  policy_draws_ = policy_draws;
+  policy_visits_.assign(policy_visits.begin(), policy_visits.end());
+}
+
+void WorldBridge::Recover() {
+  using namespace std::chrono_literals;
+  const auto t0 = std::chrono::steady_clock::now();
+  const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
+  const std::uint64_t n = RecordedRun::Contiguous(run.commands);
+  if (n != run.commands.size()) {
+    throw std::runtime_error(opts_.recover_from + " lacks the command of step " +
+                             std::to_string(n) + " (the recorder missed it): cannot recover");
+  }
+  std::uint64_t checked = 0;
+  for (const auto& [step, c] : run.commands) {
+    if (step >= steps_) break;
+    const auto now = world_->sensors();
+    std::copy(now.begin(), now.end(), s_.begin());
+    Execute(c.values, c.policy_draws, c.policy_visits);
+    const auto next = world_->sensors();
+    s_next_.assign(next.begin(), next.end());
+    const auto t = run.transitions.find(step);
+    if (t == run.transitions.end()) {
+      if (unrecorded_.empty()) unrecorded_from_ = step;
+      unrecorded_.emplace_back(sm_, s_next_);
+    } else if (t->second.sm != sm_ || t->second.s_next != s_next_) {
+      throw std::runtime_error("recovery diverged at step " + std::to_string(step) +
+                               ": the world's transition differs from the recorded one");
+    } else {
+      ++checked;
+    }
+    t_ = step + 1;
+  }
+  started_ = true;
+  recovered_ = true;
+  set_step(t_);
+  run_start_ = std::chrono::steady_clock::now();
+  const double secs = std::chrono::duration<double>(run_start_ - t0).count();
+  spdlog::info(
+      "recovered from {} in {:.2f} s: executed {} commands again, {} transitions equal the "
+      "recorded ones; publishing {} unrecorded transition(s) and the sensor state of step {}",
+      opts_.recover_from, secs, n, checked, unrecorded_.size(), t_);
 }
 
 void WorldBridge::PublishTransition() {
   const auto next = world_->sensors();
   std::copy(next.begin(), next.end(), s_next_.begin());
+  WriteTransition(t_, sm_, s_next_);
+}
+
+void WorldBridge::WriteTransition(std::uint64_t step, const std::vector<float>& sm,
+                                  const std::vector<float>& s_next) {
   iac_msgs_Transition tr{};
   tr.run_id = dds::Str(run_id_);
-  tr.step = t_;
-  tr.sm = dds::FloatSeq(sm_);
-  tr.s_next = dds::FloatSeq(s_next_);
+  tr.step = step;
+  tr.sm = dds::FloatSeq(sm);
+  tr.s_next = dds::FloatSeq(s_next);
   transition_writer_.Write(tr);
   CountPublished();
 }

@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -50,8 +51,16 @@ class WorldBridge final : public dds::Service {
   // Acts (SM(t) kept for the transition); the world may refuse the action
   // (std::invalid_argument) before it changes.
   void Execute(const iac_msgs_MotorCommand& m);
+  void Execute(std::span<const float> action, std::uint64_t policy_draws,
+               std::span<const std::uint64_t> policy_visits);
+  // --recover-from: executes the recorded commands again, checking each
+  // transition against the recorded one; the transitions not recorded and
+  // the current sensor state are published once ready.
+  void Recover();
   // Publishes the Transition (SM(t), S(t+1)) of step t_.
   void PublishTransition();
+  void WriteTransition(std::uint64_t step, const std::vector<float>& sm,
+                       const std::vector<float>& s_next);
   // Logs the run's rate and reports done.
   void FinishRun();
   void MaybeStart();
@@ -76,6 +85,9 @@ class WorldBridge final : public dds::Service {
   std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
   std::vector<float> s_, sm_, s_next_;
+  bool recovered_ = false;                    // publishes unrecorded_ once ready
+  std::vector<std::pair<std::vector<float>, std::vector<float>>> unrecorded_;  // (sm, s_next)
+  std::uint64_t unrecorded_from_ = 0;         // the step of unrecorded_[0]
   std::uint64_t policy_draws_ = 0;            // of the last command executed
   std::vector<std::uint64_t> policy_visits_;  // of the last command executed
 };
