@@ -36,14 +36,18 @@
            the acknowledgements of their writers. A reliable writer whose
            unacknowledged data passes the high-water mark blocks until acks
            bring it down: on the receive thread that would wait for itself
-           (max_blocking_time, then the write fails). A fixed, high mark
-           (instead of the adaptive one starting at 30 kB) keeps writes from
+           (max_blocking_time, then the write fails). A fixed mark (instead
+           of the adaptive one starting at 30 kB) keeps writes from
            blocking: a lagging reader (free-running) or a dead one (until
-           its lease ends) just lets the history grow. -->
+           its lease ends) just lets the history grow, by up to 4 MB of
+           samples. It is not higher because a writer that writes without
+           pause asks for acknowledgements only once half the mark is
+           unacknowledged, so each busy writer keeps about that much
+           (docs/architecture.md, "Memory"). -->
       <Watermarks>
         <WhcAdaptive>false</WhcAdaptive>
-        <WhcHigh>64 MB</WhcHigh>
-        <WhcHighInit>64 MB</WhcHighInit>
+        <WhcHigh>8 MB</WhcHigh>
+        <WhcHighInit>8 MB</WhcHighInit>
       </Watermarks>
     </Internal>
   </Domain>

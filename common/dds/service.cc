@@ -1,5 +1,6 @@
 #include "common/dds/service.h"
 
+#include <malloc.h>
 #include <signal.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
@@ -65,8 +66,8 @@ std::string DefaultDdsConfig() { return IAC_DEFAULT_DDS_CONFIG; }
 
 const std::string& DispatchDdsConfig() {
   static const std::string xml =
-      "<Internal><Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHigh>64 MB</WhcHigh>"
-      "<WhcHighInit>64 MB</WhcHighInit></Watermarks></Internal>";
+      "<Internal><Watermarks><WhcAdaptive>false</WhcAdaptive><WhcHigh>8 MB</WhcHigh>"
+      "<WhcHighInit>8 MB</WhcHighInit></Watermarks></Internal>";
   return xml;
 }
 
@@ -411,6 +412,7 @@ int Service::Run() {
 
 void Service::Loop(std::unique_lock<std::mutex>& lock) {
   Clock::time_point next_beat = Clock::now();
+  Clock::time_point next_trim = next_beat + kTrimPeriod;
   for (;;) {
     std::optional<Clock::time_point> until;
     {
@@ -418,6 +420,13 @@ void Service::Loop(std::unique_lock<std::mutex>& lock) {
       until = Turn(next_beat);
     }
     if (!until) return;
+    if (Clock::now() >= next_trim) {
+      // Cyclone frees acknowledged samples in bursts on other threads than
+      // those that allocated them; without this the freed pages stay
+      // resident and RSS creeps up (docs/architecture.md, "Memory").
+      malloc_trim(0);
+      next_trim = Clock::now() + kTrimPeriod;
+    }
     // A listener that found mu_ taken left a note: poll again now.
     if (pending_.load()) continue;
     const auto wait = std::max<Clock::duration>(*until - Clock::now(), Clock::duration::zero());

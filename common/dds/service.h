@@ -270,6 +270,8 @@ class Service {
   void Wake() noexcept;
 
   using Clock = std::chrono::steady_clock;
+  // How often Run()'s thread gives freed heap pages back (malloc_trim).
+  static constexpr std::chrono::seconds kTrimPeriod{1};
   // Run()'s loop: turns, and waits between them, until a turn says stop.
   // `lock` is mu_'s, unlocked between turns.
   void Loop(std::unique_lock<std::mutex>& lock);
