@@ -57,8 +57,19 @@ void Predictor::Poll() {
   TakePeers();
   shard_->Advance([&](const ShardOutput& out) { Publish(out); });
   set_step(shard_->next_step());
-  if (steps_ != 0 && shard_->next_step() == steps_ && state() != dds::State::kDone) {
-    const Learner& l = shard_->learner();
+  Report();
+}
+
+void Predictor::Report() {
+  const std::uint64_t next = shard_->next_step();
+  const Learner& l = shard_->learner();
+  if (next / kReportEvery > reported_) {
+    reported_ = next / kReportEvery;
+    spdlog::info("at step {}: {} exemplars in {} of {} leaf regions, {} bytes of learning state",
+                 next, l.exemplar_count(), l.held_leaves(), l.partition().leaf_count(),
+                 l.MemoryBytes());
+  }
+  if (steps_ != 0 && next == steps_ && state() != dds::State::kDone) {
     spdlog::info(
         "learnt {} steps; keeps {} exemplars in {} of {} leaf regions ({} bytes of learning state)",
         steps_, l.exemplar_count(), l.held_leaves(), l.partition().leaf_count(), l.MemoryBytes());

@@ -43,6 +43,9 @@ class Predictor final : public dds::Service {
   void Publish(const ShardOutput& out);
   void PublishStats(const ShardOutput& out, std::size_t i, std::uint32_t step_samples);
   bool sharded() const { return layout_.count > 1; }
+  // Logs what the learner keeps at each multiple of kReportEvery steps
+  // learnt, and once the run's last step is learnt.
+  void Report();
 
   ShardLayout layout_;
   dds::Topic<iac_msgs_WorldSpec> spec_topic_;
@@ -65,6 +68,9 @@ class Predictor final : public dds::Service {
   std::optional<WorldSpec> spec_;
   std::unique_ptr<Shard> shard_;
   std::uint64_t steps_ = 0;  // steps the world will make (0: unbounded)
+  // Steps between two lines of Report() (deploy/bench-soak reads them).
+  static constexpr std::uint64_t kReportEvery = 100000;
+  std::uint64_t reported_ = 0;  // the last multiple of kReportEvery logged
 };
 
 }  // namespace iac::svc
