@@ -102,7 +102,7 @@ check 2 "IAC_DOMAIN=x iac-tool info MISSING" env IAC_DOMAIN=x "$tool" info "$wor
   stderr_has "iac-tool info" "none.mcap"
 
 # ---- scripts
-for s in stack-summary bench-stack bench-recorder bench-shards bench-failover experiment fuzz; do
+for s in stack-summary bench-stack bench-recorder bench-shards bench-failover bench-soak experiment fuzz; do
   help "deploy/$s" "$ROOT/deploy/$s"
   bad_flag "$s" "deploy/$s" "$ROOT/deploy/$s"
 done
@@ -117,6 +117,8 @@ check 2 "deploy/bench-stack --steps x" "$ROOT/deploy/bench-stack" --steps x
 check 2 "deploy/bench-recorder --repeat" "$ROOT/deploy/bench-recorder" --repeat
 check 2 "deploy/bench-shards --predictors 0" "$ROOT/deploy/bench-shards" --predictors 0
 check 2 "deploy/bench-failover --kills x" "$ROOT/deploy/bench-failover" --kills x
+check 2 "deploy/bench-soak --every 50000" "$ROOT/deploy/bench-soak" --every 50000 &&
+  stderr_has bench-soak "^bench-soak: error: --every must be a multiple of 100000"
 check 2 "deploy/fuzz --runs x" "$ROOT/deploy/fuzz" --runs x && stderr_has fuzz "^fuzz: error: --runs"
 check 2 "deploy/fuzz --target no-such-target" "$ROOT/deploy/fuzz" --target no-such-target
 check 2 "deploy/experiment (no command)" "$ROOT/deploy/experiment"
