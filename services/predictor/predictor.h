@@ -59,6 +59,9 @@ class Predictor final : public dds::Service {
   void PublishStats(const Stats& st);
   void PublishSplit(const SplitEvent& s, const ShardOutput* out);
   bool sharded() const { return layout_.count > 1; }
+  // Logs what the learner keeps at each multiple of kReportEvery steps
+  // learnt, and once the run's last step is learnt.
+  void Report();
 
   ShardLayout layout_;
   dds::Topic<iac_msgs_WorldSpec> spec_topic_;
@@ -84,6 +87,9 @@ class Predictor final : public dds::Service {
   std::vector<ShardOutput> pending_;  // recovered outputs, published once ready
   std::vector<SplitEvent> pending_splits_;   // ... and the earlier steps' splits
   std::map<RegionId, Stats> pending_stats_;  // ... and each region's latest statistics
+  // Steps between two lines of Report() (deploy/bench-soak reads them).
+  static constexpr std::uint64_t kReportEvery = 100000;
+  std::uint64_t reported_ = 0;  // the last multiple of kReportEvery logged
 };
 
 }  // namespace iac::svc
