@@ -65,3 +65,4 @@ for f in trace.csv splits.csv; do
 done
 echo "ok: $steps steps with ${kills[*]} killed and restarted equal iac-run"
 grep -ho "recovered from [^ ]* in [0-9.]* s" "$work"/stack/logs/*.log | sed 's/from [^ ]* //; s/^/  /'
+exit 0
