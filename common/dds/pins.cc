@@ -19,8 +19,7 @@ std::string Field(std::string_view tag, std::string_view key) {
     std::size_t end = tag.find(' ', pos);
     if (end == std::string_view::npos) end = tag.size();
     const std::string_view word = tag.substr(pos, end - pos);
-    if (word.size() > key.size() && word.substr(0, key.size()) == key &&
-        word[key.size()] == '=') {
+    if (word.size() > key.size() && word.substr(0, key.size()) == key && word[key.size()] == '=') {
       return std::string(word.substr(key.size() + 1));
     }
     pos = end + 1;
@@ -76,8 +75,8 @@ WriterIdentity IdentifyWriter(const ReaderBase& reader, dds_instance_handle_t pu
   return id;
 }
 
-WriterPins::WriterPins(const Participant& participant, std::string run_id,
-                       std::uint32_t predictors, bool open)
+WriterPins::WriterPins(const Participant& participant, std::string run_id, std::uint32_t predictors,
+                       bool open)
     : run_id_(std::move(run_id)),
       predictors_(predictors),
       open_(open),
@@ -120,8 +119,8 @@ WriterPins::Entry WriterPins::Judge(const ReaderBase& reader, dds_instance_handl
   } else if (tag->run != run_id_) {
     e.reason = Describe(id) + " belongs to run '" + tag->run + "'";
   } else if (!MayWrite(topic, tag->role)) {
-    e.reason = Describe(id) + " declares role " + tag->role + ", which does not write " +
-               topic_name;
+    e.reason =
+        Describe(id) + " declares role " + tag->role + ", which does not write " + topic_name;
   } else if (tag->role == kPredictor && !NamesPredictor(tag->name, predictors_)) {
     e.reason = Describe(id) + " declares '" + tag->name + "', not a predictor of this run (" +
                std::to_string(predictors_) + " instance(s))";
@@ -157,8 +156,7 @@ bool WriterPins::Alive(const std::string& participant) {
   constexpr std::size_t kBatch = 64;
   std::vector<void*> buf(kBatch, nullptr);
   std::vector<dds_sample_info_t> info(kBatch);
-  const std::uint32_t mask =
-      DDS_ANY_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ALIVE_INSTANCE_STATE;
+  const std::uint32_t mask = DDS_ANY_SAMPLE_STATE | DDS_ANY_VIEW_STATE | DDS_ALIVE_INSTANCE_STATE;
   const dds_return_t n =
       dds_read_mask(participants_.get(), buf.data(), info.data(), kBatch, kBatch, mask);
   if (n < 0) return true;  // cannot tell: keep the pin

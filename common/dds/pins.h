@@ -65,10 +65,10 @@ class WriterPins {
              bool open = false);
 
   struct Verdict {
-    bool run = false;     // the run's writer: take the sample
-    bool first = false;   // the first refusal of this writer: log `reason`
-    std::string reason;   // why it is foreign, naming the writer's GUID
-    std::string name;     // the instance the writer declares (if tagged)
+    bool run = false;    // the run's writer: take the sample
+    bool first = false;  // the first refusal of this writer: log `reason`
+    std::string reason;  // why it is foreign, naming the writer's GUID
+    std::string name;    // the instance the writer declares (if tagged)
   };
   // The verdict on a sample that `reader` (of `topic`) took from
   // `publication` (its sample info's publication_handle).

@@ -288,8 +288,7 @@ class Service {
  private:
   bool WritersMatched();
   // The pins' verdict on a sample, the first refusal of a writer logged.
-  WriterPins::Verdict Judge(const ReaderBase& reader, const dds_sample_info_t& info,
-                            TopicId topic);
+  WriterPins::Verdict Judge(const ReaderBase& reader, const dds_sample_info_t& info, TopicId topic);
   static void OnDataAvailable(dds_entity_t reader, void* self);
   // Polls under mu_ unless another thread holds it (that one polls again).
   void Dispatch() noexcept;

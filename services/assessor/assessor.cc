@@ -37,8 +37,8 @@ void Assessor::Recover() {
   const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
   const std::uint64_t n = RecordedRun::Contiguous(run.errors);
   if (n != run.errors.size()) {
-    throw std::runtime_error(opts_.recover_from + " lacks the error of step " +
-                             std::to_string(n) + " (the recorder missed it): cannot recover");
+    throw std::runtime_error(opts_.recover_from + " lacks the error of step " + std::to_string(n) +
+                             " (the recorder missed it): cannot recover");
   }
   const std::uint64_t known = run.progress.empty() ? 0 : run.progress.rbegin()->first.first + 1;
   hold_from_ = known > kRepublish ? known - kRepublish : 0;
@@ -98,7 +98,8 @@ void Assessor::TakeSplits() {
       dds::CheckRun(m.run_id, run_id_);
       const SplitEvent s = dds::ToSplitEvent(m);
       if (RepeatsTaken(split_copies_, m)) return;
-      if (const auto a = applied_splits_.find(s.parent); a != applied_splits_.end() && a->second == s)
+      if (const auto a = applied_splits_.find(s.parent);
+          a != applied_splits_.end() && a->second == s)
         return;  // one applied before a restart, again from the latched history
       if (split_regions_.count(s.parent)) {
         throw dds::SampleError("region " + std::to_string(s.parent) + " is already split");

@@ -39,8 +39,9 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
                                    std::to_string(opts.predictors));
   }
   if (!opts.recover_from.empty() && sharded()) {
-    throw ConfigError("recover-from", "a sharded predictor recovers from its replicas, not yet "
-                                      "from the recording (docs/distribution.md)");
+    throw ConfigError("recover-from",
+                      "a sharded predictor recovers from its replicas, not yet "
+                      "from the recording (docs/distribution.md)");
   }
   if (sharded()) {
     // Only the other instances' samples (the shard knows its own).

@@ -83,8 +83,8 @@ class Predictor final : public dds::Service {
 
   std::optional<WorldSpec> spec_;
   std::unique_ptr<Shard> shard_;
-  std::uint64_t steps_ = 0;  // steps the world will make (0: unbounded)
-  std::vector<ShardOutput> pending_;  // recovered outputs, published once ready
+  std::uint64_t steps_ = 0;                  // steps the world will make (0: unbounded)
+  std::vector<ShardOutput> pending_;         // recovered outputs, published once ready
   std::vector<SplitEvent> pending_splits_;   // ... and the earlier steps' splits
   std::map<RegionId, Stats> pending_stats_;  // ... and each region's latest statistics
   // Steps between two lines of Report() (deploy/bench-soak reads them).

@@ -43,8 +43,8 @@ RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string
         dds::DecodedSample d(&iac_msgs_Transition_desc, v.message.data);
         const auto& m = d.as<iac_msgs_Transition>();
         if (dds::View(m.run_id) != run_id) return true;
-        Keep(run.transitions, m.step, RecordedTransition{Copy(m.sm), Copy(m.s_next)},
-             "transition", m.step, path);
+        Keep(run.transitions, m.step, RecordedTransition{Copy(m.sm), Copy(m.s_next)}, "transition",
+             m.step, path);
       } else if (topic == "iac/prediction_error") {
         dds::DecodedSample d(&iac_msgs_PredictionError_desc, v.message.data);
         const auto& m = d.as<iac_msgs_PredictionError>();

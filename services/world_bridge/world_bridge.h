@@ -85,7 +85,7 @@ class WorldBridge final : public dds::Service {
   std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
   std::vector<float> s_, sm_, s_next_;
-  bool recovered_ = false;                    // publishes unrecorded_ once ready
+  bool recovered_ = false;  // publishes unrecorded_ once ready
   std::vector<std::pair<std::vector<float>, std::vector<float>>> unrecorded_;  // (sm, s_next)
   std::uint64_t unrecorded_from_ = 0;         // the step of unrecorded_[0]
   std::uint64_t policy_draws_ = 0;            // of the last command executed

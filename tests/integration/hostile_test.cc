@@ -152,9 +152,11 @@ TEST_F(StackTest, ForeignCommandsAndTransitionsOnEveryStepChangeNothing) {
   }
   EXPECT_EQ(status.at("selector").at("state"), "done");
   // Each foreign writer is logged once, with its GUID.
-  const std::regex command_line(R"(refused iac/motor_command from a foreign writer: writer [0-9a-f]{32})");
+  const std::regex command_line(
+      R"(refused iac/motor_command from a foreign writer: writer [0-9a-f]{32})");
   EXPECT_EQ(CountLines(stack_->at("world_bridge").log(), command_line), 2u);
-  const std::regex transition_line(R"(refused iac/transition from a foreign writer: writer [0-9a-f]{32})");
+  const std::regex transition_line(
+      R"(refused iac/transition from a foreign writer: writer [0-9a-f]{32})");
   EXPECT_EQ(CountLines(stack_->at("predictor").log(), transition_line), 2u);
   // The forged command writer and the forged status writer claim the
   // selector's slot, which the selector holds.
