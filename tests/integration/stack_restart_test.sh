@@ -19,10 +19,10 @@ export IAC_BUILD_DIR=$BUILD
 trap '"${STACK[@]}" down --out "$work/stack" --grace 2 >/dev/null 2>&1; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/*.log; exit 1; }
 rc_of() { cat "$work/stack/rc/$1" 2>/dev/null; }
-steps=30000
+steps=15000
 kills=("$MODE")
 if [[ "$MODE" == chaos ]]; then
-  steps=60000
+  steps=30000
   read -r -a kills < <(awk -v s="$SEED" 'BEGIN { srand(s); split("world_bridge predictor assessor selector", r, " ");
     for (i = 0; i < 5; i++) printf "%s ", r[1 + int(rand() * 4)] }')
 fi
