@@ -102,5 +102,7 @@ set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)
 add_test(NAME cli_contract COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/cli_contract.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(cli_contract PROPERTIES TIMEOUT 300)
 iac_test(tools_test SOURCES unit/tools_test.cc LIBS iac_tools)
+# The recordings' omgidl schema: the DHEADER members for Foxglove (docs/mcap.md).
+iac_test(recording_idl_test SOURCES unit/recording_idl_test.cc LIBS iac_dds_raw)
 # iac-tool doctor on hand-made healthy, cut, corrupt and empty recordings.
 iac_test(doctor_test SOURCES unit/doctor_test.cc LIBS iac_tools)

@@ -11,6 +11,7 @@
 
 #include "common/dds/convert.h"
 #include "common/dds/json.h"
+#include "common/dds/recording_idl.h"
 #include "common/mcap/conventions.h"
 #include "common/mcap/io.h"
 #include "services/ddsperf.h"
@@ -164,7 +165,7 @@ std::vector<std::unique_ptr<Recorder::Topic>> Recorder::TopicsOfTheRun(bool ddsp
   for (const dds::RawTopic& rt : dds::StackRawTopics()) {
     auto t = std::make_unique<Topic>();
     t->raw = rt;
-    t->idl = dds::StackIdl();
+    t->idl = dds::StackRecordingIdl();
     t->qos = dds::TopicQos(*rt.id);
     t->rule = SeqRuleOf(*rt.id);
     // N predictor instances each publish their regions' steps only, so no

@@ -5,8 +5,13 @@
 //   node check_recording.mjs NPM_DIR FILE.mcap CAT.jsonl IAC.idl STEPS
 // Every schema is the IDL (omgidl), every channel cdr with its QoS metadata,
 // every message (topic, sequence, log and publish times) is the same in the
-// same order, the statistics count them all, and every Transition decodes
-// with @foxglove/cdr to the fields Cyclone decoded, steps 0..STEPS-1 once each.
+// same order, the statistics count them all, every Transition decodes
+// with @foxglove/cdr to the fields Cyclone decoded, steps 0..STEPS-1 once
+// each, and EVERY message decodes as Foxglove decodes it (parseIDL of the
+// file's schema, MessageReader of the schema's name, from
+// @foxglove/omgidl-parser and -serialization) to exactly the sample
+// `iac-tool cat` printed: every field, the DHEADER members of the schema
+// (docs/mcap.md, "The schema") left out and enums by their lower-case name.
 import { createRequire } from "node:module";
 import { readFileSync } from "node:fs";
 import path from "node:path";
@@ -16,6 +21,8 @@ const require = createRequire(path.join(path.resolve(npmDir), "package.json"));
 const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
 const fzstd = require("fzstd");
 const { CdrReader } = require("@foxglove/cdr");
+const { parseIDL } = require("@foxglove/omgidl-parser");
+const { MessageReader } = require("@foxglove/omgidl-serialization");
 
 const decompressHandlers = {
   zstd: (buffer, size) => fzstd.decompress(buffer, new Uint8Array(Number(size))),
@@ -46,9 +53,15 @@ const readable = {
 };
 const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
 check(reader.schemasById.size === 10, `${reader.schemasById.size} schemas, want 10 (one per stack topic)`);
+// The schema is idl/iac.idl plus, right before each of WorldSpec's three
+// sequences of structs, its DHEADER member (common/dds/recording_idl.h).
+const dheader = /^[ \t]*uint32 (\w+)_dheader;.*\n(?=[ \t]*sequence<\w+> \1;)/gm;
 for (const s of reader.schemasById.values()) {
   check(s.encoding === "omgidl", `schema ${s.name}: encoding ${s.encoding}`);
-  check(Buffer.from(s.data).toString("utf8") === idl, `schema ${s.name}: data is not idl/iac.idl`);
+  const text = Buffer.from(s.data).toString("utf8");
+  const members = [...text.matchAll(dheader)].map((m) => m[1]).join(",");
+  check(members === "motors,sensors,primitives", `schema ${s.name}: DHEADER members ${members}`);
+  check(text.replace(dheader, "") === idl, `schema ${s.name}: data is not idl/iac.idl with the DHEADER members`);
   check(s.name.startsWith("iac_msgs::"), `schema name ${s.name}`);
 }
 for (const c of reader.channelsById.values()) {
@@ -68,7 +81,9 @@ check(indexed === cat.length, `indexed reader: ${indexed} messages, want ${cat.l
 const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
 stream.append(bytes);
 const channels = new Map();
+const foxglove = new Map();  // channel id -> {reader, enums}
 let i = 0, transitions = 0;
+const decoded = {};  // topic -> messages Foxglove decoded to cat's sample
 const seen = new Set();
 for (let rec; (rec = stream.nextRecord()); ) {
   if (rec.type === "Channel") channels.set(rec.id, rec);
@@ -78,6 +93,18 @@ for (let rec; (rec = stream.nextRecord()); ) {
   if (!want) { check(false, "more messages than iac-tool cat printed"); break; }
   check(ch.topic === want.topic && rec.sequence === want.seq && rec.logTime === BigInt(want.recv_ns) &&
         rec.publishTime === BigInt(want.source_ns), `message ${i}: ${ch.topic}/${rec.sequence} differs from cat's ${want.topic}/${want.seq}`);
+  const fox = foxgloveReader(ch);
+  let got;
+  try {
+    got = plain(fox.reader.readMessage(rec.data), fox.enums, fox.root);
+  } catch (e) {
+    check(false, `message ${i} (${ch.topic}/${rec.sequence}): Foxglove's MessageReader: ${e.message}`);
+  }
+  if (got !== undefined) {
+    const same = JSON.stringify(sorted(got)) === JSON.stringify(sorted(want.sample));
+    check(same, `message ${i} (${ch.topic}/${rec.sequence}): Foxglove decoded ${JSON.stringify(got)}, iac-tool cat ${JSON.stringify(want.sample)}`);
+    if (same) decoded[ch.topic] = (decoded[ch.topic] ?? 0) + 1;
+  }
   if (ch.topic === "iac/transition") {
     const r = new CdrReader(rec.data);
     r.dHeader();
@@ -91,10 +118,54 @@ for (let rec; (rec = stream.nextRecord()); ) {
   }
 }
 check(stream.done(), "the stream reader did not reach the end");
+const foxCount = Object.values(decoded).reduce((a, b) => a + b, 0);
+check(foxCount === cat.length, `Foxglove's MessageReader decoded ${foxCount} of ${cat.length} messages to cat's samples`);
+for (const c of reader.channelsById.values()) {
+  check(decoded[c.topic] > 0 || !cat.some((m) => m.topic === c.topic), `no ${c.topic} message decoded by Foxglove`);
+}
+check(decoded["iac/world_spec"] >= 1, "no WorldSpec decoded by Foxglove");
 check(i === cat.length, `stream: ${i} messages, want ${cat.length}`);
 check(transitions === steps && [...Array(steps).keys()].every((s) => seen.has(s)),
   `${transitions} transitions, want steps 0..${steps - 1} once each`);
 console.log(`${file}: ${cat.length} messages, ${transitions} transitions, ${reader.chunkIndexes.length} chunks checked with @mcap/core and @foxglove/cdr`);
+console.log(`Foxglove's MessageReader decoded all ${foxCount} messages to iac-tool cat's samples: ${JSON.stringify(decoded)}`);
+// Foxglove's reader for channel `ch`, as Foxglove builds it for message
+// encoding cdr and schema encoding omgidl: parseIDL of the schema's text,
+// MessageReader of the schema's name. `enums` maps an enum to its names.
+function foxgloveReader(ch) {
+  if (!foxglove.has(ch.id)) {
+    const schema = reader.schemasById.get(ch.schemaId);
+    const defs = parseIDL(Buffer.from(schema.data).toString("utf8"));
+    const enums = new Map(defs.filter((d) => d.aggregatedKind === "module").map((d) => [d.name,
+      new Map(d.definitions.filter((c) => c.isConstant).map((c) => [c.value, c.name.toLowerCase()]))]));
+    const structs = new Map(defs.filter((d) => d.aggregatedKind === "struct").map((d) => [d.name, d]));
+    foxglove.set(ch.id, { reader: new MessageReader(schema.name, defs), enums: { enums, structs }, root: schema.name });
+  }
+  return foxglove.get(ch.id);
+}
+
+// A decoded message as iac-tool cat prints it: 64-bit integers as numbers
+// (exact below 2^53), typed arrays as arrays, enums by name, no DHEADER members.
+function plain(msg, { enums, structs }, type) {
+  const out = {};
+  for (const f of structs.get(type).definitions) {
+    if (f.isConstant || f.name.endsWith("_dheader")) continue;
+    const v = msg[f.name];
+    const one = (x) => f.isComplex ? plain(x, { enums, structs }, f.type)
+      : f.enumType ? enums.get(f.enumType).get(x)
+      : typeof x === "bigint" ? (check(x < 2n ** 53n, `${f.name} ${x} beyond 2^53`), Number(x)) : x;
+    out[f.name] = f.isArray ? Array.from(v, one) : one(v);
+  }
+  return out;
+}
+
+// `v` with the keys of every object in sorted order (cat's JSON is sorted).
+function sorted(v) {
+  if (Array.isArray(v)) return v.map(sorted);
+  if (v && typeof v === "object") return Object.fromEntries(Object.keys(v).sort().map((k) => [k, sorted(v[k])]));
+  return v;
+}
+
 if (failures) {
   console.error(`${failures} check(s) failed`);
   process.exit(1);

@@ -15,6 +15,7 @@
 #include "common/dds/convert.h"
 #include "common/dds/pins.h"
 #include "common/dds/raw.h"
+#include "common/dds/recording_idl.h"
 #include "common/dds/topics.h"
 #include "common/mcap/reader.h"
 #include "tests/integration/stack.h"
@@ -140,8 +141,10 @@ TEST(RecorderTest, CountsEverySampleMissingFromAWritersSequence) {
   EXPECT_EQ(meta["gaps.iac/transition"], "3");
   EXPECT_EQ(meta["gaps.iac/service_status"], "1");
   EXPECT_EQ(TransitionSteps(dir / "rec.mcap"), (std::vector<std::uint64_t>{0, 1, 2, 5, 6, 8}));
-  // Every schema is the IDL, every channel cdr with its QoS.
-  const std::string idl = ReadFile(std::string(std::getenv("IAC_SOURCE_DIR")) + "/idl/iac.idl");
+  // Every schema is the IDL with its DHEADER members (docs/mcap.md), every
+  // channel cdr with its QoS.
+  const std::string idl = dds::WithSequenceDheaders(
+      ReadFile(std::string(std::getenv("IAC_SOURCE_DIR")) + "/idl/iac.idl"));
   for (const auto& [id, s] : r.schemas()) {
     EXPECT_EQ(s.encoding, "omgidl");
     EXPECT_EQ(std::string(s.data.begin(), s.data.end()), idl) << s.name;

@@ -4,7 +4,9 @@
 # 1. The real stack (deploy/iac-stack run) records 3000 toy-room steps; while
 #    it runs, `iac-tool top --once --json` sees it; the recorder misses nothing.
 # 2. @mcap/core and @foxglove/cdr (npm) read the recording: every schema,
-#    channel and message intact (check_recording.mjs).
+#    channel and message intact; Foxglove's reader (@foxglove/omgidl-parser
+#    and -serialization) decodes every message to iac-tool cat's sample
+#    (check_recording.mjs).
 # 3. `iac-tool export --runner-layout` gives byte for byte the trace.csv and
 #    splits.csv of iac-run with the same config and seed.
 # 3b. figures.py draws figures 4 and 5 (PNG and SVG) from the recording itself.
@@ -66,16 +68,22 @@ PY
 grep -q "^missed  .* samples (the recorder's count)" "$W/out/summary.txt" || fail "summary.txt: $(cat "$W/out/summary.txt")"
 ((FAILS)) || echo "ok: the stack recorded $STEPS steps, nothing missed on the reliable topics; top saw it"
 
-# ---- 2. @mcap/core and @foxglove/cdr
+# ---- 2. @mcap/core, @foxglove/cdr and Foxglove's omgidl reader
 if command -v node >/dev/null && command -v npm >/dev/null; then
   mkdir -p "$NPM"
-  installed() { [[ -f "$NPM/node_modules/@mcap/core/package.json" && -f "$NPM/node_modules/fzstd/package.json" && -f "$NPM/node_modules/@foxglove/cdr/package.json" ]]; }
+  installed() {
+    local p
+    for p in @mcap/core fzstd @foxglove/cdr @foxglove/omgidl-parser @foxglove/omgidl-serialization; do
+      [[ -f "$NPM/node_modules/$p/package.json" ]] || return 1
+    done
+  }
   if ! installed; then
     (
       flock 9
       if ! installed; then
         [[ -f "$NPM/package.json" ]] || echo '{"name":"iac-mcap-check","private":true}' >"$NPM/package.json"
-        npm install --prefix "$NPM" --no-audit --no-fund --loglevel=error '@mcap/core@^2' 'fzstd@^0.1' '@foxglove/cdr@^3'
+        npm install --prefix "$NPM" --no-audit --no-fund --loglevel=error '@mcap/core@^2' 'fzstd@^0.1' '@foxglove/cdr@^3' \
+          '@foxglove/omgidl-parser@^1' '@foxglove/omgidl-serialization@^1'
       fi
     ) 9>"$NPM/.install.lock"
   fi
