@@ -22,6 +22,7 @@
 
 #include "common/dds/convert.h"
 #include "common/dds/raw.h"
+#include "common/dds/recording_idl.h"
 #include "common/mcap/conventions.h"
 #include "common/mcap/writer.h"
 #include "common/worlds/playground.h"
@@ -142,7 +143,8 @@ void WriteSamples(const Samples& s, const fs::path& dir) {
 }
 
 // A recording of every sample of `s` (twice, a step apart), as the recorder
-// writes one; `full_idl`: the schemas carry the whole IDL (as recorded),
+// writes one; `full_idl`: the schemas carry the whole IDL as recorded
+// (StackRecordingIdl, with its DHEADER members),
 // else only the type's name (smaller seeds).
 void WriteRecording(const Samples& s, const fs::path& path, mcap::WriterOptions wo, bool full_idl) {
   mcap::McapWriter w(std::make_unique<mcap::FileSink>(path), wo);
@@ -151,7 +153,7 @@ void WriteRecording(const Samples& s, const fs::path& path, mcap::WriterOptions 
     const dds::RawTopic& t = TopicOf(id);
     const auto i = static_cast<std::size_t>(id);
     if (channel[i]) continue;
-    const std::string idl = full_idl ? dds::StackIdl() : "module iac_msgs {};";
+    const std::string idl = full_idl ? dds::StackRecordingIdl() : "module iac_msgs {};";
     const std::uint16_t schema =
         w.AddSchema(t.type_name, std::string(mcap::kSchemaEncodingOmgIdl), idl);
     mcap::KeyValueMap meta{{std::string(mcap::channel_key::kTypeName), t.type_name},

@@ -128,7 +128,7 @@ check(i === cat.length, `stream: ${i} messages, want ${cat.length}`);
 check(transitions === steps && [...Array(steps).keys()].every((s) => seen.has(s)),
   `${transitions} transitions, want steps 0..${steps - 1} once each`);
 console.log(`${file}: ${cat.length} messages, ${transitions} transitions, ${reader.chunkIndexes.length} chunks checked with @mcap/core and @foxglove/cdr`);
-console.log(`Foxglove's MessageReader decoded all ${foxCount} messages to iac-tool cat's samples: ${JSON.stringify(decoded)}`);
+console.log(`Foxglove's MessageReader decoded ${foxCount} of ${cat.length} messages to iac-tool cat's samples: ${JSON.stringify(decoded)}`);
 // Foxglove's reader for channel `ch`, as Foxglove builds it for message
 // encoding cdr and schema encoding omgidl: parseIDL of the schema's text,
 // MessageReader of the schema's name. `enums` maps an enum to its names.
