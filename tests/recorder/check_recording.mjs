@@ -11,18 +11,19 @@
 // file's schema, MessageReader of the schema's name, from
 // @foxglove/omgidl-parser and -serialization) to exactly the sample
 // `iac-tool cat` printed: every field, the DHEADER members of the schema
-// (docs/mcap.md, "The schema") left out and enums by their lower-case name.
+// (docs/mcap.md, "The schema and Foxglove") left out and enums by their
+// lower-case name.
 import { createRequire } from "node:module";
 import { readFileSync } from "node:fs";
 import path from "node:path";
+import { FoxgloveDecoder, sorted } from "./foxglove_decode.mjs";
 
 const [npmDir, file, catFile, idlFile, stepsArg] = process.argv.slice(2);
 const require = createRequire(path.join(path.resolve(npmDir), "package.json"));
 const { McapIndexedReader, McapStreamReader } = require("@mcap/core");
 const fzstd = require("fzstd");
 const { CdrReader } = require("@foxglove/cdr");
-const { parseIDL } = require("@foxglove/omgidl-parser");
-const { MessageReader } = require("@foxglove/omgidl-serialization");
+const foxglove = new FoxgloveDecoder(require);
 
 const decompressHandlers = {
   zstd: (buffer, size) => fzstd.decompress(buffer, new Uint8Array(Number(size))),
@@ -81,7 +82,6 @@ check(indexed === cat.length, `indexed reader: ${indexed} messages, want ${cat.l
 const stream = new McapStreamReader({ decompressHandlers, validateCrcs: true });
 stream.append(bytes);
 const channels = new Map();
-const foxglove = new Map();  // channel id -> {reader, enums}
 let i = 0, transitions = 0;
 const decoded = {};  // topic -> messages Foxglove decoded to cat's sample
 const seen = new Set();
@@ -93,15 +93,14 @@ for (let rec; (rec = stream.nextRecord()); ) {
   if (!want) { check(false, "more messages than iac-tool cat printed"); break; }
   check(ch.topic === want.topic && rec.sequence === want.seq && rec.logTime === BigInt(want.recv_ns) &&
         rec.publishTime === BigInt(want.source_ns), `message ${i}: ${ch.topic}/${rec.sequence} differs from cat's ${want.topic}/${want.seq}`);
-  const fox = foxgloveReader(ch);
   let got;
   try {
-    got = plain(fox.reader.readMessage(rec.data), fox.enums, fox.root);
+    got = foxglove.decode(reader.schemasById.get(ch.schemaId), rec.data);
   } catch (e) {
     check(false, `message ${i} (${ch.topic}/${rec.sequence}): Foxglove's MessageReader: ${e.message}`);
   }
   if (got !== undefined) {
-    const same = JSON.stringify(sorted(got)) === JSON.stringify(sorted(want.sample));
+    const same = JSON.stringify(got) === JSON.stringify(sorted(want.sample));
     check(same, `message ${i} (${ch.topic}/${rec.sequence}): Foxglove decoded ${JSON.stringify(got)}, iac-tool cat ${JSON.stringify(want.sample)}`);
     if (same) decoded[ch.topic] = (decoded[ch.topic] ?? 0) + 1;
   }
@@ -129,43 +128,6 @@ check(transitions === steps && [...Array(steps).keys()].every((s) => seen.has(s)
   `${transitions} transitions, want steps 0..${steps - 1} once each`);
 console.log(`${file}: ${cat.length} messages, ${transitions} transitions, ${reader.chunkIndexes.length} chunks checked with @mcap/core and @foxglove/cdr`);
 console.log(`Foxglove's MessageReader decoded ${foxCount} of ${cat.length} messages to iac-tool cat's samples: ${JSON.stringify(decoded)}`);
-// Foxglove's reader for channel `ch`, as Foxglove builds it for message
-// encoding cdr and schema encoding omgidl: parseIDL of the schema's text,
-// MessageReader of the schema's name. `enums` maps an enum to its names.
-function foxgloveReader(ch) {
-  if (!foxglove.has(ch.id)) {
-    const schema = reader.schemasById.get(ch.schemaId);
-    const defs = parseIDL(Buffer.from(schema.data).toString("utf8"));
-    const enums = new Map(defs.filter((d) => d.aggregatedKind === "module").map((d) => [d.name,
-      new Map(d.definitions.filter((c) => c.isConstant).map((c) => [c.value, c.name.toLowerCase()]))]));
-    const structs = new Map(defs.filter((d) => d.aggregatedKind === "struct").map((d) => [d.name, d]));
-    foxglove.set(ch.id, { reader: new MessageReader(schema.name, defs), enums: { enums, structs }, root: schema.name });
-  }
-  return foxglove.get(ch.id);
-}
-
-// A decoded message as iac-tool cat prints it: 64-bit integers as numbers
-// (exact below 2^53), typed arrays as arrays, enums by name, no DHEADER members.
-function plain(msg, { enums, structs }, type) {
-  const out = {};
-  for (const f of structs.get(type).definitions) {
-    if (f.isConstant || f.name.endsWith("_dheader")) continue;
-    const v = msg[f.name];
-    const one = (x) => f.isComplex ? plain(x, { enums, structs }, f.type)
-      : f.enumType ? enums.get(f.enumType).get(x)
-      : typeof x === "bigint" ? (check(x < 2n ** 53n, `${f.name} ${x} beyond 2^53`), Number(x)) : x;
-    out[f.name] = f.isArray ? Array.from(v, one) : one(v);
-  }
-  return out;
-}
-
-// `v` with the keys of every object in sorted order (cat's JSON is sorted).
-function sorted(v) {
-  if (Array.isArray(v)) return v.map(sorted);
-  if (v && typeof v === "object") return Object.fromEntries(Object.keys(v).sort().map((k) => [k, sorted(v[k])]));
-  return v;
-}
-
 if (failures) {
   console.error(`${failures} check(s) failed`);
   process.exit(1);

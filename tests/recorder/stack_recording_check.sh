@@ -6,7 +6,8 @@
 # 2. @mcap/core and @foxglove/cdr (npm) read the recording: every schema,
 #    channel and message intact; Foxglove's reader (@foxglove/omgidl-parser
 #    and -serialization) decodes every message to iac-tool cat's sample
-#    (check_recording.mjs).
+#    (check_recording.mjs), and those of fuzz_seeds' recording, which holds
+#    the playground's WorldSpec with its primitives (foxglove_decode.mjs).
 # 3. `iac-tool export --runner-layout` gives byte for byte the trace.csv and
 #    splits.csv of iac-run with the same config and seed.
 # 3b. figures.py draws figures 4 and 5 (PNG and SVG) from the recording itself.
@@ -89,6 +90,17 @@ if command -v node >/dev/null && command -v npm >/dev/null; then
   fi
   "$TOOL" cat "$REC" >"$W/cat.jsonl" || fail "cat"
   node "$HERE/check_recording.mjs" "$NPM" "$REC" "$W/cat.jsonl" "$ROOT/idl/iac.idl" "$STEPS" || fail "@mcap/core check"
+  # Both worlds' WorldSpec (only the playground's has primitives), in the
+  # recording fuzz_seeds writes as the recorder does, decoded by Foxglove.
+  if [[ -x $BUILD/tests/fuzz/fuzz_seeds ]]; then
+    "$BUILD/tests/fuzz/fuzz_seeds" "$W/seeds" >"$W/seeds.log" 2>&1 || fail "fuzz_seeds: $(tail -3 "$W/seeds.log")"
+    "$TOOL" cat "$W/seeds/mcap/recorder-zstd.mcap" >"$W/seeds-cat.jsonl" || fail "cat of the seed recording"
+    grep -q '"world":"playground"' "$W/seeds-cat.jsonl" || fail "the seed recording has no playground WorldSpec"
+    node "$HERE/foxglove_decode.mjs" "$NPM" "$W/seeds/mcap/recorder-zstd.mcap" "$W/seeds-cat.jsonl" ||
+      fail "Foxglove's reader on the seed recording"
+  else
+    fail "no $BUILD/tests/fuzz/fuzz_seeds (build the fuzz_seeds target)"
+  fi
   NODE=1
 else
   echo "node or npm missing: the @mcap/core check is skipped"
