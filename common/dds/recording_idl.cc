@@ -12,8 +12,8 @@ namespace {
 // and DDS-XTypes 1.3 serialize without a DHEADER before the sequence.
 bool IsPrimitive(const std::string& t) {
   static const std::set<std::string> kPrimitive = {
-      "boolean", "octet",  "char",   "wchar", "int8",  "uint8", "int16", "uint16", "int32",
-      "uint32",  "int64",  "uint64", "short", "long",  "float", "double"};
+      "boolean", "octet",  "char",  "wchar",  "int8",  "uint8", "int16", "uint16",
+      "int32",   "uint32", "int64", "uint64", "short", "long",  "float", "double"};
   return kPrimitive.count(t) > 0;
 }
 
@@ -21,7 +21,8 @@ bool IsPrimitive(const std::string& t) {
 
 std::string WithSequenceDheaders(const std::string& idl) {
   // indent, element type, optional bound, member name.
-  static const std::regex kMember(R"((^|\n)([ \t]*)sequence<\s*([A-Za-z_][\w:]*)\s*(,\s*\w+\s*)?>\s*(\w+)\s*;)");
+  static const std::regex kMember(
+      R"((^|\n)([ \t]*)sequence<\s*([A-Za-z_][\w:]*)\s*(,\s*\w+\s*)?>\s*(\w+)\s*;)");
   std::string out;
   auto begin = idl.cbegin();
   for (std::sregex_iterator it(idl.begin(), idl.end(), kMember), end; it != end; ++it) {

@@ -1,12 +1,13 @@
 // WithSequenceDheaders (common/dds/recording_idl.h): a hand-worked IDL, and
 // the stack's own schema (idl/iac.idl): exactly WorldSpec's three sequences
 // of structs and Primitive's none get a DHEADER member.
+#include "common/dds/recording_idl.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
 
 #include "common/dds/raw.h"
-#include "common/dds/recording_idl.h"
 
 namespace {
 
@@ -51,7 +52,8 @@ TEST(RecordingIdl, StackSchema) {
   std::string want = StackIdl();
   for (const char* name : {"motors", "sensors", "primitives"}) {
     const std::string decl = std::string("sequence<") +
-                             (std::string(name) == "primitives" ? "Primitive" : "Channel") + "> " + name + ";";
+                             (std::string(name) == "primitives" ? "Primitive" : "Channel") + "> " +
+                             name + ";";
     const auto at = want.find(decl);
     ASSERT_NE(at, std::string::npos) << decl << " not in idl/iac.idl";
     want.insert(at, std::string("uint32 ") + name + "_dheader;  // XCDR2 DHEADER of `" + name +
