@@ -155,6 +155,11 @@ bad_flag iac-stack deploy/iac-stack "$ROOT/deploy/iac-stack" up
 check 2 "deploy/iac-stack (no subcommand)" "$ROOT/deploy/iac-stack"
 check 2 "deploy/iac-stack up --domain 999" "$ROOT/deploy/iac-stack" up --domain 999 --dry-run
 check 2 "deploy/iac-stack up --replicas 3 --predictors 2" "$ROOT/deploy/iac-stack" up --predictors 2 --replicas 3 --dry-run
+mkdir -p "$work/stack-dir"
+check 2 "deploy/iac-stack restart (no name)" "$ROOT/deploy/iac-stack" restart --out "$work/stack-dir" &&
+  stderr_has iac-stack "restart needs the name of a service"
+check 2 "deploy/iac-stack restart NOT-A-SERVICE" "$ROOT/deploy/iac-stack" restart nope --out "$work/stack-dir" &&
+  stderr_has iac-stack "no service 'nope'"
 check 2 "deploy/iac-stack up --secure --pki MISSING" "$ROOT/deploy/iac-stack" up --secure --pki "$work/no-pki" --dry-run &&
   stderr_has iac-stack "deploy/pki init"
 help deploy/pki "$ROOT/deploy/pki"
