@@ -32,14 +32,9 @@ Assessor::Assessor(const dds::ServiceOptions& opts, const Experiment& config)
 }
 
 void Assessor::Recover() {
-  using namespace std::chrono_literals;
   const auto t0 = std::chrono::steady_clock::now();
-  const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
-  const std::uint64_t n = RecordedRun::Contiguous(run.errors);
-  if (n != run.errors.size()) {
-    throw std::runtime_error(opts_.recover_from + " lacks the error of step " + std::to_string(n) +
-                             " (the recorder missed it): cannot recover");
-  }
+  const RecordedRun run = ReadRunToRecover(opts_.recover_from, run_id_);
+  RecordedRun::RequireContiguous(run.errors, "error", opts_.recover_from);
   const std::uint64_t known = run.progress.empty() ? 0 : run.progress.rbegin()->first.first + 1;
   hold_from_ = known > kRepublish ? known - kRepublish : 0;
   holding_ = true;

@@ -122,14 +122,10 @@ void Predictor::TakeSpec() {
 }
 
 void Predictor::Recover() {
-  using namespace std::chrono_literals;
   const auto t0 = std::chrono::steady_clock::now();
-  const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
-  const std::uint64_t n = RecordedRun::Contiguous(run.transitions);
-  if (n != run.transitions.size()) {
-    throw std::runtime_error(opts_.recover_from + " lacks the transition of step " +
-                             std::to_string(n) + " (the recorder missed it): cannot recover");
-  }
+  const RecordedRun run = ReadRunToRecover(opts_.recover_from, run_id_);
+  const std::uint64_t n =
+      RecordedRun::RequireContiguous(run.transitions, "transition", opts_.recover_from);
   for (const auto& [step, t] : run.transitions) {
     shard_->AddTransition(step, t.sm, t.s_next);
   }

@@ -103,4 +103,9 @@ RecordedRun ReadSettledRun(const std::filesystem::path& path, const std::string&
   }
 }
 
+RecordedRun ReadRunToRecover(const std::filesystem::path& path, const std::string& run_id) {
+  using namespace std::chrono_literals;
+  return ReadSettledRun(path, run_id, 1500ms, 30s);
+}
+
 }  // namespace iac::svc

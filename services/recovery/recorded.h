@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,17 @@ struct RecordedRun {
     while (m.count(n)) ++n;
     return n;
   }
+  // The same, but throws std::runtime_error naming `path` and the step when
+  // `m` (the recorded `what` samples) has a gap: a recovery cannot skip one.
+  template <class M>
+  static std::uint64_t RequireContiguous(const M& m, const char* what, const std::string& path) {
+    const std::uint64_t n = Contiguous(m);
+    if (n != m.size()) {
+      throw std::runtime_error(path + " lacks the " + what + " of step " + std::to_string(n) +
+                               " (the recorder missed it): cannot recover");
+    }
+    return n;
+  }
 };
 
 // Reads the run `run_id` from the recording `path` (MCAP, possibly still
@@ -57,6 +69,10 @@ struct RecordedRun {
 // std::runtime_error naming the file for an unreadable one, and naming the
 // step for two different samples of one step.
 RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string& run_id);
+
+// What a restarting service reads: ReadSettledRun with a settle of 1.5 s
+// (the recorder's flush period and a heartbeat) and a deadline of 30 s.
+RecordedRun ReadRunToRecover(const std::filesystem::path& path, const std::string& run_id);
 
 // Reads it again every `settle` until two reads agree on what they hold (the
 // recorder flushes once a second while heartbeats come in), for at most

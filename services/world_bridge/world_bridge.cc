@@ -157,14 +157,10 @@ void WorldBridge::Execute(std::span<const float> action, std::uint64_t policy_dr
 }
 
 void WorldBridge::Recover() {
-  using namespace std::chrono_literals;
   const auto t0 = std::chrono::steady_clock::now();
-  const RecordedRun run = ReadSettledRun(opts_.recover_from, run_id_, 1500ms, 30s);
-  const std::uint64_t n = RecordedRun::Contiguous(run.commands);
-  if (n != run.commands.size()) {
-    throw std::runtime_error(opts_.recover_from + " lacks the command of step " +
-                             std::to_string(n) + " (the recorder missed it): cannot recover");
-  }
+  const RecordedRun run = ReadRunToRecover(opts_.recover_from, run_id_);
+  const std::uint64_t n =
+      RecordedRun::RequireContiguous(run.commands, "command", opts_.recover_from);
   std::uint64_t checked = 0;
   for (const auto& [step, c] : run.commands) {
     if (step >= steps_) break;
