@@ -163,8 +163,17 @@ TEST_F(StackTest, ForeignCommandsAndTransitionsOnEveryStepChangeNothing) {
   EXPECT_EQ(CountLines(stack_->at("world_bridge").log(),
                        std::regex("declares to be the selector of run .* which participant")),
             2u);
-  // The recorder: nothing missed, the foreign samples counted apart.
-  EXPECT_EQ(CountLines(stack_->at("recorder").log(), std::regex(R"(missed samples: 0 )")), 1u);
+  // The recorder: no sample of the run missed on any data topic (a
+  // best-effort heartbeat may be lost under load, and is counted), and the
+  // foreign samples counted apart, never as missed.
+  EXPECT_EQ(CountLines(stack_->at("recorder").log(),
+                       std::regex(R"(\] iac/(?!service_status)[a-z_]+: \d+ sample\(s\) missing)")),
+            0u);
+  EXPECT_EQ(
+      CountLines(
+          stack_->at("recorder").log(),
+          std::regex(R"(missed samples: \d+ \(sequence gaps \d+, queue full 0, lost in DDS 0\))")),
+      1u);
   EXPECT_EQ(CountLines(stack_->at("recorder").log(),
                        std::regex(R"(refused \d+ samples of writers not of the run)")),
             1u);
