@@ -85,22 +85,24 @@ WriterPins::WriterPins(const Participant& participant, std::string run_id, std::
 WriterPins::Verdict WriterPins::Check(const ReaderBase& reader, dds_instance_handle_t publication,
                                       TopicId topic) {
   if (open_) return {true, false, {}, {}};
-  const auto now = std::chrono::steady_clock::now();
   auto it = verdicts_.find(publication);
-  if (it == verdicts_.end()) {
+  if (it == verdicts_.end()) {  // a writer not seen before: ask discovery
     it = verdicts_.emplace(publication, Judge(reader, publication, topic)).first;
-    it->second.asked = now;
+    it->second.asked = std::chrono::steady_clock::now();
     if (!it->second.run) {
       ++foreign_;
       return {false, true, it->second.reason, it->second.name};
     }
-  } else if (it->second.retry && now - it->second.asked >= kRetry) {
-    it->second = Judge(reader, publication, topic);
-    it->second.asked = now;
+  } else if (it->second.retry) {  // refused while its slot's holder lived: ask again now and then
+    const auto now = std::chrono::steady_clock::now();
+    if (now - it->second.asked >= kRetry) {
+      it->second = Judge(reader, publication, topic);
+      it->second.asked = now;
+    }
   }
   const Entry& e = it->second;
   if (!e.run) ++foreign_;
-  return {e.run, false, e.reason, e.name};
+  return {e.run, false, {}, e.name};
 }
 
 WriterPins::Entry WriterPins::Judge(const ReaderBase& reader, dds_instance_handle_t publication,

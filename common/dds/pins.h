@@ -67,7 +67,7 @@ class WriterPins {
   struct Verdict {
     bool run = false;    // the run's writer: take the sample
     bool first = false;  // the first refusal of this writer: log `reason`
-    std::string reason;  // why it is foreign, naming the writer's GUID
+    std::string reason;  // with `first`: why it is foreign, naming the writer's GUID
     std::string name;    // the instance the writer declares (if tagged)
   };
   // The verdict on a sample that `reader` (of `topic`) took from

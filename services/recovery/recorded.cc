@@ -31,6 +31,18 @@ void Keep(M& m, K key, V v, const char* what, std::uint64_t step,
   }
 }
 
+// Decodes `v` as T and hands it to `keep` if it is of run `run_id`; returns
+// whether it was.
+template <class T, class F>
+bool OfRun(const dds_topic_descriptor_t* desc, const mcap::MessageView& v,
+           const std::string& run_id, F keep) {
+  dds::DecodedSample d(desc, v.message.data);
+  const auto& m = d.as<T>();
+  if (dds::View(m.run_id) != run_id) return false;
+  keep(m);
+  return true;
+}
+
 }  // namespace
 
 RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string& run_id) {
@@ -39,41 +51,39 @@ RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string
     mcap::McapReader r = mcap::McapReader::Open(path);
     const mcap::ScanStatus st = r.ForEachMessage([&](const mcap::MessageView& v) {
       const std::string& topic = v.channel->topic;
+      bool ours = false;
       if (topic == "iac/transition") {
-        dds::DecodedSample d(&iac_msgs_Transition_desc, v.message.data);
-        const auto& m = d.as<iac_msgs_Transition>();
-        if (dds::View(m.run_id) != run_id) return true;
-        Keep(run.transitions, m.step, RecordedTransition{Copy(m.sm), Copy(m.s_next)}, "transition",
-             m.step, path);
+        ours = OfRun<iac_msgs_Transition>(&iac_msgs_Transition_desc, v, run_id, [&](const auto& m) {
+          Keep(run.transitions, m.step, RecordedTransition{Copy(m.sm), Copy(m.s_next)},
+               "transition", m.step, path);
+        });
       } else if (topic == "iac/prediction_error") {
-        dds::DecodedSample d(&iac_msgs_PredictionError_desc, v.message.data);
-        const auto& m = d.as<iac_msgs_PredictionError>();
-        if (dds::View(m.run_id) != run_id) return true;
-        Keep(run.errors, m.step,
-             RecordedError{m.region, m.error, m.progress, m.mean_error, m.caused_split}, "error",
-             m.step, path);
+        ours = OfRun<iac_msgs_PredictionError>(
+            &iac_msgs_PredictionError_desc, v, run_id, [&](const auto& m) {
+              Keep(run.errors, m.step,
+                   RecordedError{m.region, m.error, m.progress, m.mean_error, m.caused_split},
+                   "error", m.step, path);
+            });
       } else if (topic == "iac/motor_command") {
-        dds::DecodedSample d(&iac_msgs_MotorCommand_desc, v.message.data);
-        const auto& m = d.as<iac_msgs_MotorCommand>();
-        if (dds::View(m.run_id) != run_id) return true;
-        Keep(run.commands, m.step,
-             RecordedCommand{Copy(m.values), m.policy_draws, Copy(m.policy_visits)}, "command",
-             m.step, path);
+        ours = OfRun<iac_msgs_MotorCommand>(
+            &iac_msgs_MotorCommand_desc, v, run_id, [&](const auto& m) {
+              Keep(run.commands, m.step,
+                   RecordedCommand{Copy(m.values), m.policy_draws, Copy(m.policy_visits)},
+                   "command", m.step, path);
+            });
       } else if (topic == "iac/region_split") {
-        dds::DecodedSample d(&iac_msgs_RegionSplit_desc, v.message.data);
-        const auto& m = d.as<iac_msgs_RegionSplit>();
-        if (dds::View(m.run_id) != run_id) return true;
-        Keep(run.splits, m.step, dds::ToSplitEvent(m), "split", m.step, path);
+        ours =
+            OfRun<iac_msgs_RegionSplit>(&iac_msgs_RegionSplit_desc, v, run_id, [&](const auto& m) {
+              Keep(run.splits, m.step, dds::ToSplitEvent(m), "split", m.step, path);
+            });
       } else if (topic == "iac/learning_progress") {
-        dds::DecodedSample d(&iac_msgs_LearningProgress_desc, v.message.data);
-        const auto& m = d.as<iac_msgs_LearningProgress>();
-        if (dds::View(m.run_id) != run_id) return true;
-        Keep(run.progress, std::make_pair(m.step, static_cast<RegionId>(m.region)), m.progress,
-             "learning progress", m.step, path);
-      } else {
-        return true;
+        ours = OfRun<iac_msgs_LearningProgress>(
+            &iac_msgs_LearningProgress_desc, v, run_id, [&](const auto& m) {
+              Keep(run.progress, std::make_pair(m.step, static_cast<RegionId>(m.region)),
+                   m.progress, "learning progress", m.step, path);
+            });
       }
-      ++run.messages;
+      if (ours) ++run.messages;
       return true;
     });
     run.scan_end = st.complete() ? "complete" : st.reason;

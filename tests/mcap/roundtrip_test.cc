@@ -337,17 +337,9 @@ TEST(WriterTest, SinkFailureLeavesARecoverableFile) {
   EXPECT_EQ(ReadAll(r), expected);
 }
 
-// Tests that after a full disk the writer cuts the file back to its last
-// flush and, given room again, ends it with a metadata record and a summary:
-// a complete file with exactly the messages of the chunks flushed before.
-TEST(WriterTest, RewindToLastFlushClosesACompleteFileAfterAFullDisk) {
-  const Sample full = WriteSample(TestOptions(true, Compression::kZstd, 1024), 200, 5, false);
-  const std::size_t limit = full.bytes.size() / 2;
-  std::vector<std::uint8_t> kept;
-  auto owned = std::make_unique<FailingSink>(&kept, limit);
-  FailingSink* sink = owned.get();
-  McapWriter w(std::move(owned), TestOptions(true, Compression::kZstd, 1024));
-  EXPECT_THROW(w.RewindToLastFlush(), McapError);  // nothing failed
+// Makes `full`'s schemas and channels in `w`, then writes its messages
+// until the sink fails, which it must before the last.
+void WriteUntilTheSinkFails(McapWriter& w, const Sample& full) {
   const std::uint16_t s1 = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
   const std::uint16_t s2 =
       w.AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
@@ -360,6 +352,20 @@ TEST(WriterTest, RewindToLastFlushClosesACompleteFileAfterAFullDisk) {
           w.Write(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data});
       },
       McapError);
+}
+
+// Tests that after a full disk the writer cuts the file back to its last
+// flush and, given room again, ends it with a metadata record and a summary:
+// a complete file with exactly the messages of the chunks flushed before.
+TEST(WriterTest, RewindToLastFlushClosesACompleteFileAfterAFullDisk) {
+  const Sample full = WriteSample(TestOptions(true, Compression::kZstd, 1024), 200, 5, false);
+  const std::size_t limit = full.bytes.size() / 2;
+  std::vector<std::uint8_t> kept;
+  auto owned = std::make_unique<FailingSink>(&kept, limit);
+  FailingSink* sink = owned.get();
+  McapWriter w(std::move(owned), TestOptions(true, Compression::kZstd, 1024));
+  EXPECT_THROW(w.RewindToLastFlush(), McapError);  // nothing failed
+  WriteUntilTheSinkFails(w, full);
   ASSERT_TRUE(w.failed());
   sink->Grow(1 << 20);
   w.RewindToLastFlush();
@@ -412,18 +418,7 @@ TEST(WriterTest, AbandonAfterARewindLeavesTheFileAtItsLastFlush) {
   std::vector<std::uint8_t> kept;
   McapWriter w(std::make_unique<FailingSink>(&kept, full.bytes.size() / 2),
                TestOptions(true, Compression::kNone, 1024));
-  const std::uint16_t s1 = w.AddSchema("iac::msg::Transition", "omgidl", testing::kTransitionIdl);
-  const std::uint16_t s2 =
-      w.AddSchema("iac::msg::LearningProgress", "omgidl", testing::kProgressIdl);
-  w.AddChannel(s1, "iac/transition", "cdr", full.channels[0].metadata);
-  w.AddChannel(s2, "iac/learning_progress", "cdr", full.channels[1].metadata);
-  w.AddChannel(0, "iac/raw", "cdr", {});
-  EXPECT_THROW(
-      {
-        for (const Msg& m : full.messages)
-          w.Write(Message{m.channel_id, m.sequence, m.log_time, m.publish_time, m.data});
-      },
-      McapError);
+  WriteUntilTheSinkFails(w, full);
   w.RewindToLastFlush();
   const std::size_t cut = kept.size();
   EXPECT_THROW(w.Close(), McapError);  // still no room for the summary
