@@ -59,9 +59,10 @@ add_test(NAME stack_replica_kill
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_replica_kill_test.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(stack_replica_kill PROPERTIES TIMEOUT 180)
 # iac-stack restart: each service SIGKILLed mid-run and restarted rebuilds
-# its state from the recording (the selector resumes), and a chaos run of
+# its state from the recording (the selector resumes; shard: one of 3 predictor
+# instances with R = 1), and a chaos run of
 # five kills; each equals iac-run (docs/distribution.md).
-foreach(svc world_bridge predictor assessor selector chaos)
+foreach(svc world_bridge predictor shard assessor selector chaos)
   add_test(NAME stack_restart_${svc}
            COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_restart_test.sh ${PROJECT_BINARY_DIR} ${svc})
   set_tests_properties(stack_restart_${svc} PROPERTIES TIMEOUT 240)

@@ -4,6 +4,7 @@
 
 #include "common/config/config.h"
 #include "common/dds/convert.h"
+#include "common/dds/raw.h"
 #include "common/dds/shard_wire.h"
 #include "services/recovery/recorded.h"
 
@@ -38,11 +39,6 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
                                    " instances in a run of --predictors " +
                                    std::to_string(opts.predictors));
   }
-  if (!opts.recover_from.empty() && sharded()) {
-    throw ConfigError("recover-from",
-                      "a sharded predictor recovers from its replicas, not yet "
-                      "from the recording (docs/distribution.md)");
-  }
   if (sharded()) {
     // Only the other instances' samples (the shard knows its own).
     peer_errors_.emplace(AddReader(error_topic_, true));
@@ -67,7 +63,7 @@ void Predictor::Poll() {
   if (!shard_) return;  // the peers' samples wait in their readers
   if (!pending_.empty() || !pending_splits_.empty()) {
     if (state() == dds::State::kStarting) return;  // the transitions wait in their reader
-    for (const SplitEvent& sp : pending_splits_) PublishSplit(sp, nullptr);
+    for (const OwnedSplit& sp : pending_splits_) PublishSplit(sp);
     for (const auto& [region, st] : pending_stats_) PublishStats(st);
     for (const ShardOutput& out : pending_) Publish(out);
     pending_.clear();
@@ -129,10 +125,11 @@ void Predictor::Recover() {
   for (const auto& [step, t] : run.transitions) {
     shard_->AddTransition(step, t.sm, t.s_next);
   }
+  if (sharded()) FeedRecordedPeers(run);
   const std::uint64_t known = run.errors.empty() ? 0 : run.errors.rbegin()->first + 1;
   const std::uint64_t from = known > kRepublish ? known - kRepublish : 0;
   std::uint64_t checked = 0;
-  shard_->Advance([&](const ShardOutput& out) {
+  const auto keep = [&](const ShardOutput& out) {
     const LearnResult& r = out.result;
     const auto it = run.errors.find(out.outcome.step);
     if (it != run.errors.end()) {
@@ -148,12 +145,17 @@ void Predictor::Recover() {
       pending_.push_back(out);
       return;
     }
-    if (r.split) pending_splits_.push_back(*r.split);
+    if (r.split) pending_splits_.push_back({*r.split, out.left_owners, out.right_owners});
     for (std::size_t i = 0; i < out.outcome.updates.size(); ++i) {
       Stats st = StatsOf(out, i);
       pending_stats_[st.region] = std::move(st);
     }
-  });
+  };
+  try {
+    shard_->Advance(keep);
+  } catch (const std::invalid_argument& e) {  // a split's owners differ from the recorded ones
+    throw std::runtime_error(std::string("recovery diverged: ") + e.what());
+  }
   set_step(shard_->next_step());
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   spdlog::info(
@@ -162,6 +164,19 @@ void Predictor::Recover() {
       "statistics of {} regions",
       opts_.recover_from, secs, n, checked, from, pending_.size(), pending_splits_.size(),
       pending_stats_.size());
+}
+
+void Predictor::FeedRecordedPeers(const RecordedRun& run) {
+  // Splits before outcomes: an outcome that says "split" is known with its split.
+  for (const auto& [step, split] : run.splits) {
+    const auto& [left, right] = run.split_owners.at(step);
+    shard_->AddSplit(split, left, right);
+  }
+  for (const auto& bytes : run.handovers) {
+    dds::DecodedSample d(&iac_msgs_RegionHandover_desc, bytes);
+    shard_->AddHandover(dds::ToHandover(d.as<iac_msgs_RegionHandover>(), *spec_));
+  }
+  for (const auto& [step, e] : run.errors) shard_->AddOutcome(step, e.region, e.caused_split);
 }
 
 template <class T, class Fn>
@@ -206,7 +221,7 @@ void Predictor::Publish(const ShardOutput& out) {
   if (state() == dds::State::kReady) SetState(dds::State::kRunning);
   // The split first, so that the assessor, which needs it to apply the error
   // that caused it, rarely has to wait.
-  if (r.split) PublishSplit(*r.split, &out);
+  if (r.split) PublishSplit({*r.split, out.left_owners, out.right_owners});
   for (const Handover& h : out.handovers) {
     handover_writer_.Write(dds::HandoverSample(h, run_id_).sample);
     CountPublished();
@@ -224,11 +239,11 @@ void Predictor::Publish(const ShardOutput& out) {
   for (std::size_t i = 0; i < out.outcome.updates.size(); ++i) PublishStats(StatsOf(out, i));
 }
 
-void Predictor::PublishSplit(const SplitEvent& sp, const ShardOutput* out) {
-  iac_msgs_RegionSplit s = dds::ToSample(sp, run_id_);
-  if (sharded() && out) {
-    s.left_owners = dds::U32Seq(out->left_owners);
-    s.right_owners = dds::U32Seq(out->right_owners);
+void Predictor::PublishSplit(const OwnedSplit& sp) {
+  iac_msgs_RegionSplit s = dds::ToSample(sp.event, run_id_);
+  if (sharded()) {
+    s.left_owners = dds::U32Seq(sp.left);
+    s.right_owners = dds::U32Seq(sp.right);
   }
   split_writer_.Write(s);
   CountPublished();

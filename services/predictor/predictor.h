@@ -19,6 +19,8 @@
 
 namespace iac::svc {
 
+struct RecordedRun;
+
 class Predictor final : public dds::Service {
  public:
   // Throws ConfigError for a layout that does not fit --predictors.
@@ -57,7 +59,15 @@ class Predictor final : public dds::Service {
   };
   static Stats StatsOf(const ShardOutput& out, std::size_t i);
   void PublishStats(const Stats& st);
-  void PublishSplit(const SplitEvent& s, const ShardOutput* out);
+  // A split with the owners of its children (empty with one instance).
+  struct OwnedSplit {
+    SplitEvent event;
+    Owners left, right;
+  };
+  void PublishSplit(const OwnedSplit& s);
+  // Recover(), sharded: every split (with its owners), hand-over and
+  // outcome that the recording holds, as the peers' messages would come.
+  void FeedRecordedPeers(const RecordedRun& run);
   bool sharded() const { return layout_.count > 1; }
   // Logs what the learner keeps at each multiple of kReportEvery steps
   // learnt, and once the run's last step is learnt.
@@ -85,7 +95,7 @@ class Predictor final : public dds::Service {
   std::unique_ptr<Shard> shard_;
   std::uint64_t steps_ = 0;                  // steps the world will make (0: unbounded)
   std::vector<ShardOutput> pending_;         // recovered outputs, published once ready
-  std::vector<SplitEvent> pending_splits_;   // ... and the earlier steps' splits
+  std::vector<OwnedSplit> pending_splits_;   // ... and the earlier steps' splits
   std::map<RegionId, Stats> pending_stats_;  // ... and each region's latest statistics
   // Steps between two lines of Report() (deploy/bench-soak reads them).
   static constexpr std::uint64_t kReportEvery = 100000;

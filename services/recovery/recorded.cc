@@ -8,6 +8,7 @@
 
 #include "common/dds/convert.h"
 #include "common/dds/raw.h"
+#include "common/dds/shard_wire.h"
 #include "common/mcap/reader.h"
 
 namespace iac::svc {
@@ -75,6 +76,13 @@ RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string
         ours =
             OfRun<iac_msgs_RegionSplit>(&iac_msgs_RegionSplit_desc, v, run_id, [&](const auto& m) {
               Keep(run.splits, m.step, dds::ToSplitEvent(m), "split", m.step, path);
+              Keep(run.split_owners, m.step,
+                   std::make_pair(dds::LeftOwners(m), dds::RightOwners(m)), "split", m.step, path);
+            });
+      } else if (topic == "iac/region_handover") {
+        ours = OfRun<iac_msgs_RegionHandover>(
+            &iac_msgs_RegionHandover_desc, v, run_id, [&](const auto&) {
+              run.handovers.emplace_back(v.message.data.begin(), v.message.data.end());
             });
       } else if (topic == "iac/learning_progress") {
         ours = OfRun<iac_msgs_LearningProgress>(
@@ -102,7 +110,7 @@ RecordedRun ReadSettledRun(const std::filesystem::path& path, const std::string&
     RecordedRun now = ReadRecordedRun(path, run_id);
     const auto size = [](const RecordedRun& r) {
       return std::make_tuple(r.transitions.size(), r.errors.size(), r.commands.size(),
-                             r.splits.size(), r.progress.size());
+                             r.splits.size(), r.progress.size(), r.handovers.size());
     };
     if (size(now) == size(last)) return now;
     if (std::chrono::steady_clock::now() >= end) {

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common/iac/partition.h"
+#include "common/iac/shard.h"
 
 namespace iac::svc {
 
@@ -39,6 +40,11 @@ struct RecordedRun {
   std::map<std::uint64_t, RecordedError> errors;
   std::map<std::uint64_t, RecordedCommand> commands;
   std::map<std::uint64_t, SplitEvent> splits;  // by step (at most one a step)
+  // The owners each split gave its children (empty with one predictor).
+  std::map<std::uint64_t, std::pair<Owners, Owners>> split_owners;
+  // The run's RegionHandover samples as recorded (CDR), in log order,
+  // replicas' copies included: decoding one needs the world spec.
+  std::vector<std::vector<std::uint8_t>> handovers;
   // LearningProgress values, by (step, region).
   std::map<std::pair<std::uint64_t, RegionId>, double> progress;
   std::uint64_t messages = 0;  // of the run, read

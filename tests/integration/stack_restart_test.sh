@@ -6,9 +6,10 @@
 # iac-run's trace.csv and splits.csv byte for byte.
 #   stack_restart_test.sh BUILD_DIR [SERVICE|chaos] [SEED]
 #     SERVICE: predictor (default), world_bridge, assessor or selector, killed
-#     once; chaos: five kills, each of a service the seed picks among those
-#     four, the next one once the last restart has recovered. SEED picks the
-#     moments (and the services; default 5).
+#     once; shard: 3 predictor instances, one region each (R = 1), the one
+#     the seed picks killed once; chaos: five kills, each of a service the
+#     seed picks among those four, the next one once the last restart has
+#     recovered. SEED picks the moments (and the services; default 5).
 set -uo pipefail
 BUILD=$1 MODE=${2:-predictor} SEED=${3:-5}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
@@ -21,6 +22,13 @@ fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/*.log; exit 1; }
 rc_of() { cat "$work/stack/rc/$1" 2>/dev/null; }
 steps=15000
 kills=("$MODE")
+services=(world_bridge predictor assessor selector recorder)
+up_args=()
+if [[ "$MODE" == shard ]]; then
+  kills=("predictor-$((1 + SEED % 3))")
+  services=(world_bridge predictor-1 predictor-2 predictor-3 assessor selector recorder)
+  up_args=(--predictors 3)
+fi
 if [[ "$MODE" == chaos ]]; then
   steps=30000
   read -r -a kills < <(awk -v s="$SEED" 'BEGIN { srand(s); split("world_bridge predictor assessor selector", r, " ");
@@ -29,7 +37,7 @@ fi
 # The pause before each kill, 0.1 to 0.6 s, picked by the seed.
 read -r -a pauses < <(awk -v s="$SEED" 'BEGIN { srand(s + 1); for (i = 0; i < 5; i++) printf "%.2f ", 0.1 + rand() / 2 }')
 
-"${STACK[@]}" up --domain "$domain" --set steps=$steps --set regions.split_threshold=100 \
+"${STACK[@]}" up "${up_args[@]}" --domain "$domain" --set steps=$steps --set regions.split_threshold=100 \
   --out "$work/stack" >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "the stack did not come up"; }
 for i in "${!kills[@]}"; do
   s=${kills[i]}
@@ -47,7 +55,7 @@ for i in "${!kills[@]}"; do
   done
 done
 for _ in $(seq 1 1800); do [[ -n "$(rc_of recorder)" ]] && break; sleep 0.1; done
-for s in world_bridge predictor assessor selector recorder; do
+for s in "${services[@]}"; do
   [[ "$(rc_of "$s")" == 0 ]] || fail "$s ended with '$(rc_of "$s")' (empty: still running after 180 s)"
 done
 for s in "${kills[@]}"; do
@@ -64,5 +72,6 @@ for f in trace.csv splits.csv; do
     fail "$f differs from iac-run's: $(diff "$work/export/$f" "$work/ref/$f" | head -4)"
 done
 echo "ok: $steps steps with ${kills[*]} killed and restarted equal iac-run"
-grep -ho "recovered from [^ ]* in [0-9.]* s" "$work"/stack/logs/*.log | sed 's/from [^ ]* //; s/^/  /'
+grep -ho "recovered from [^ ]* in [0-9.]* s: [a-z]* [0-9]* [a-z]*\(, [0-9]* errors equal\)\?" \
+  "$work"/stack/logs/*.log | sed 's/from [^ ]* //; s/^/  /'
 exit 0
