@@ -1,31 +1,24 @@
 #include "common/iac/shard.h"
 
 #include <algorithm>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
 #include <tuple>
 
 namespace iac {
-namespace {
 
-std::string Text(const Owners& o) {
-  std::string s;
-  for (std::uint32_t i : o) s += (s.empty() ? "" : ",") + std::to_string(i);
-  return "{" + s + "}";
-}
-
-bool Contains(const Owners& o, std::uint32_t index) {
-  return std::binary_search(o.begin(), o.end(), index);
-}
-
-}  // namespace
-
-std::optional<ParamError> Invalid(const ShardLayout& l) {
-  if (l.count < 1) return ParamError{"predictors", "must be at least 1, got 0"};
-  if (l.index < 1 || l.index > l.count) {
-    return ParamError{
-        "shard", "must be in [1, " + std::to_string(l.count) + "], got " + std::to_string(l.index)};
+std::optional<ParamError> Invalid(const ShardLayout& l, bool joins) {
+  if (l.count < 1 || l.count > kMaxInstances) {
+    return ParamError{"predictors", "must be in [1, " + std::to_string(kMaxInstances) + "], got " +
+                                        std::to_string(l.count)};
+  }
+  const std::uint32_t lo = joins ? l.count + 1 : 1, hi = joins ? kMaxInstances : l.count;
+  if (l.index < lo || l.index > hi) {
+    return ParamError{"shard", std::string(joins ? "of an instance that joins " : "") +
+                                   "must be in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                                   "], got " + std::to_string(l.index)};
   }
   if (l.replicas < 1 || l.replicas > l.count) {
     return ParamError{"replicas", "must be in [1, " + std::to_string(l.count) + "], got " +
@@ -34,86 +27,29 @@ std::optional<ParamError> Invalid(const ShardLayout& l) {
   return std::nullopt;
 }
 
-// ---- Ownership ------------------------------------------------------------
-
-Ownership::Ownership(std::uint32_t count, std::uint32_t replicas)
-    : count_(count), replicas_(replicas) {
-  Owners root(replicas);
-  std::iota(root.begin(), root.end(), 1u);
-  regions_.push_back(Region{std::move(root), 0, 0, std::nullopt});
-}
-
-const Owners& Ownership::of(RegionId id) const {
-  static const Owners kNone;
-  return id < regions_.size() ? regions_[id].owners : kNone;
-}
-
-bool Ownership::Keeps(RegionId id, std::uint32_t index) const { return Contains(of(id), index); }
-
-std::vector<std::uint64_t> Ownership::Loads(std::uint64_t before) const {
-  std::vector<std::uint64_t> load(count_, 0);
-  for (std::size_t id = 0; id < regions_.size(); ++id) {
-    const Region& r = regions_[id];
-    const bool made = id == 0 || (!r.owners.empty() && r.made < before);
-    if (!made || (r.split && *r.split < before)) continue;
-    for (std::uint32_t i : r.owners) load[i - 1] += r.count;
-  }
-  return load;
-}
-
-std::pair<Owners, Owners> Ownership::Assign(const SplitEvent& split) const {
-  const Region& parent = regions_.at(split.parent);
-  std::vector<std::uint64_t> load = Loads(split.step);
-  for (std::uint32_t i : parent.owners) load[i - 1] += split.left_count - parent.count;
-  std::vector<std::uint32_t> order(count_);
-  std::iota(order.begin(), order.end(), 1u);
-  std::stable_sort(order.begin(), order.end(),
-                   [&](std::uint32_t a, std::uint32_t b) { return load[a - 1] < load[b - 1]; });
-  Owners right(order.begin(), order.begin() + replicas_);
-  std::sort(right.begin(), right.end());
-  return {parent.owners, right};
-}
-
-void Ownership::Check(const Owners& o, RegionId id) const {
-  bool ok = o.size() == replicas_ && std::is_sorted(o.begin(), o.end()) &&
-            std::adjacent_find(o.begin(), o.end()) == o.end();
-  for (std::uint32_t i : o) ok = ok && i >= 1 && i <= count_;
-  if (!ok) {
-    throw std::invalid_argument("owners " + Text(o) + " of region " + std::to_string(id) +
-                                " are not " + std::to_string(replicas_) +
-                                " distinct instances of " + std::to_string(count_));
-  }
-}
-
-void Ownership::Apply(const SplitEvent& split, const Owners& left, const Owners& right) {
-  Check(left, split.left);
-  Check(right, split.right);
-  // Splits may be recorded in any order: a child's own split may be known first.
-  const std::size_t size = std::max<std::size_t>(split.right, split.parent) + 1;
-  if (regions_.size() < size) regions_.resize(size);
-  for (auto [id, owners, n] : {std::tuple{split.left, &left, split.left_count},
-                               std::tuple{split.right, &right, split.right_count}}) {
-    Region& r = regions_[id];
-    r.owners = *owners;
-    r.made = split.step;
-    r.count = n;
-  }
-  regions_[split.parent].split = split.step;
-}
-
 // ---- Shard: inputs ----------------------------------------------------------
 
-const ShardLayout& Shard::Checked(const ShardLayout& layout) {
-  AssertValid(Invalid(layout), "shard layout");
+const ShardLayout& Shard::Checked(const ShardLayout& layout, bool joins) {
+  AssertValid(Invalid(layout, joins), "shard layout");
   return layout;
 }
 
 Shard::Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
              const ProgressParams& progress, ShardLayout layout)
+    : Shard(spec, expert, regions, progress, layout, false) {}
+
+Shard::Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
+             const ProgressParams& progress, ShardLayout layout, Joining)
+    : Shard(spec, expert, regions, progress, layout, true) {}
+
+Shard::Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
+             const ProgressParams& progress, ShardLayout layout, bool joins)
     : layout_(layout),
       learner_(spec, expert, regions, progress),
-      ownership_(Checked(layout).count, layout.replicas) {
-  if (expert.monolithic && layout.count > 1) {
+      ownership_(Checked(layout, joins).count, layout.replicas),
+      joining_(joins),
+      first_transition_(joins) {
+  if (expert.monolithic && (layout.count > 1 || joins)) {
     throw std::invalid_argument(
         "expert.monolithic: one expert over every exemplar cannot be shared out over " +
         std::to_string(layout.count) + " predictors");
@@ -123,6 +59,8 @@ Shard::Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionPara
 
 void Shard::AddTransition(std::uint64_t step, std::span<const float> sm,
                           std::span<const float> s_next) {
+  if (first_transition_) queued_ = step;  // a joiner starts anywhere
+  first_transition_ = false;
   if (step != queued_) {
     throw std::invalid_argument("transition of step " + std::to_string(step) +
                                 ", the predictor expects step " + std::to_string(queued_));
@@ -179,10 +117,12 @@ void Shard::Advance(const std::function<void(const ShardOutput&)>& emit) {
   constexpr std::size_t kAhead = 1024;  // steps looked at past the first that waits
   blocker_.reset();
   waiting_.clear();
+  if (left_ || (joining_ && !Joined())) return;
   std::size_t ahead = 0;
   for (auto it = queue_.begin(); it != queue_.end() && ahead < kAhead;) {
     RegionId leaf = 0;
     if (Step(*it, emit, leaf)) {
+      located_ = std::max(located_, it->step + 1);
       it = queue_.erase(it);
     } else {
       waiting_.insert(leaf);
@@ -195,6 +135,10 @@ void Shard::Advance(const std::function<void(const ShardOutput&)>& emit) {
 
 bool Shard::Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit,
                  RegionId& leaf) {
+  if (!Members(x)) {
+    leaf = std::numeric_limits<RegionId>::max();  // no leaf: every later step waits
+    return false;
+  }
   if (!Settle(x, leaf)) return false;
   if (!ownership_.Keeps(leaf, layout_.index)) {
     if (x.step >= frontier_) foreign_.emplace(x.step, leaf);

@@ -17,62 +17,34 @@
 #include <vector>
 
 #include "common/iac/learner.h"
+#include "common/iac/ownership.h"
 #include "common/iac/params.h"
 
 namespace iac {
 
-// This instance's place in the set: instance `index` (1-based) of `count`,
-// each leaf kept by `replicas` instances.
+// This instance's place in the set: instance `index` (1-based) of the
+// `count` the run starts with, each leaf kept by `replicas` instances. An
+// instance that joins later has an index above `count`.
 struct ShardLayout {
   std::uint32_t index = 1;
   std::uint32_t count = 1;
   std::uint32_t replicas = 1;
 };
-// The first field out of range (count < 1, index outside [1, count],
+// The first field out of range (count outside [1, kMaxInstances], index
+// outside [1, count] (or (count, kMaxInstances] for one that joins),
 // replicas outside [1, count]), or nothing.
-std::optional<ParamError> Invalid(const ShardLayout& layout);
+std::optional<ParamError> Invalid(const ShardLayout& layout, bool joins = false);
 
-// Instance indices (1-based), ascending, distinct.
-using Owners = std::vector<std::uint32_t>;
-
-// Who keeps each region, and the rule that assigns new leaves. It knows
-// every split announced, whether or not the tree of this instance has it yet.
-class Ownership {
- public:
-  // The root (region 0) is kept by instances 1 … replicas.
-  Ownership(std::uint32_t count, std::uint32_t replicas);
-
-  // The owners of region `id` (empty for an unknown id).
-  const Owners& of(RegionId id) const;
-  bool Keeps(RegionId id, std::uint32_t index) const;
-  // The owners a split of `split.parent` gives its children: the left child
-  // keeps the parent's owners, the right one goes to the `replicas`
-  // instances that keep the fewest exemplars (ties: the lower index). A
-  // leaf's exemplars are counted as it was made (its split's child count):
-  // a figure every instance knows exactly from the splits before the step,
-  // whatever order it learns them in. The splitter's rule; others apply its
-  // answer. Every split before `split.step` must have been recorded.
-  std::pair<Owners, Owners> Assign(const SplitEvent& split) const;
-  // Records a split and its children's owners. Throws std::invalid_argument
-  // for owners that are not `replicas` distinct, ascending indices.
-  void Apply(const SplitEvent& split, const Owners& left, const Owners& right);
-  // Exemplars kept by each instance (index 1 first), counted as above, in
-  // the leaves of the tree just before step `before`.
-  std::vector<std::uint64_t> Loads(std::uint64_t before) const;
-  std::size_t regions() const { return regions_.size(); }
-
- private:
-  struct Region {
-    Owners owners;
-    std::uint64_t made = 0;              // the step of the split that made it (root: 0)
-    std::uint64_t count = 0;             // its exemplars then
-    std::optional<std::uint64_t> split;  // the step of its own split
-  };
-  void Check(const Owners& o, RegionId id) const;
-
-  std::uint32_t count_;
-  std::uint32_t replicas_;
-  std::vector<Region> regions_;  // by region id
+// A change of the set of instances (docs/distribution.md, "Joining and
+// leaving"), decided by all of them: steps from `step` on are learnt with
+// the new set. Changes are applied in `epoch` order (1, 2, ...).
+struct MemberChange {
+  enum class Kind : std::uint8_t { kJoin = 1, kLeave = 2 };
+  Kind kind = Kind::kJoin;
+  std::uint32_t index = 0;  // the instance that joins or leaves
+  std::uint64_t step = 0;
+  std::uint32_t epoch = 0;
+  bool operator==(const MemberChange&) const = default;
 };
 
 // A leaf on its way to the instances that now keep it.
@@ -97,8 +69,16 @@ class Shard {
   // the monolithic expert with more than one instance.
   Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
         const ProgressParams& progress, ShardLayout layout);
+  // An instance that joins a running set: it takes the transitions from the
+  // first one it is given, and learns nothing until its own join is known
+  // (AddChange, with every change before it) and so is every split before
+  // the join's step (AddSplitsBefore, then AddSplit).
+  struct Joining {};
+  Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
+        const ProgressParams& progress, ShardLayout layout, Joining);
 
-  // The transitions, every one, in step order (the world has one writer).
+  // The transitions, every one (for one that joins: from the first it is
+  // given), in step order (the world has one writer).
   // Throws std::invalid_argument for another step than the next, or an
   // exemplar that does not fit the spec; nothing is queued then.
   void AddTransition(std::uint64_t step, std::span<const float> sm, std::span<const float> s_next);
@@ -109,6 +89,28 @@ class Shard {
   void AddSplit(const SplitEvent& split, const Owners& left, const Owners& right);
   void AddHandover(Handover h);
 
+  // Membership (docs/distribution.md, "Joining and leaving"). Pause():
+  // learns nothing from the returned step on until the next change is
+  // known or Resume() is called; the step is the first that this instance
+  // has not learnt or located. A change is applied before its step, once
+  // this instance has learnt every step before it and knows their outcomes;
+  // an instance that leaves then hands over every leaf it keeps
+  // (TakeDeparting) and learns nothing more (left()).
+  std::uint64_t Pause();
+  void Resume() { pause_at_.reset(); }
+  void AddChange(const MemberChange& c);
+  // For one that joins: the number of splits before step `step` (a
+  // member's answer, SplitsBefore).
+  void AddSplitsBefore(std::uint64_t step, std::uint64_t count);
+  // The number of splits before `step`, once this instance knows every
+  // outcome before it (nullopt until then).
+  std::optional<std::uint64_t> SplitsBefore(std::uint64_t step) const;
+  std::vector<Handover> TakeDeparting() { return std::move(departing_); }
+  bool left() const { return left_; }
+  bool joined() const { return !joining_; }
+  // The changes applied here, in epoch order.
+  const std::vector<MemberChange>& changes() const { return applied_; }
+
   // Learns the queued transitions as far as what is known allows, calling
   // `emit` for each step whose region this instance keeps.
   void Advance(const std::function<void(const ShardOutput&)>& emit);
@@ -118,6 +120,8 @@ class Shard {
   std::optional<std::string> Blocker() const;
   // The lowest step not learnt yet (later ones may be).
   std::uint64_t next_step() const { return queue_.empty() ? queued_ : queue_.front().step; }
+  // The step of the next transition to queue.
+  std::uint64_t queued_up_to() const { return queued_; }
   std::size_t queued() const { return queue_.size(); }
   const ShardLayout& layout() const { return layout_; }
   const Learner& learner() const { return learner_; }
@@ -136,7 +140,9 @@ class Shard {
     SplitEvent event;
     Owners left, right;
   };
-  static const ShardLayout& Checked(const ShardLayout& layout);  // aborts if invalid
+  Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionParams& regions,
+        const ProgressParams& progress, ShardLayout layout, bool joins);
+  static const ShardLayout& Checked(const ShardLayout& layout, bool joins);  // aborts if invalid
   // Learns step x if what is known allows; else returns false and sets
   // `leaf` to the leaf it waits in (later steps in it wait behind it).
   bool Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit, RegionId& leaf);
@@ -155,6 +161,12 @@ class Shard {
   // Applies the splits that make `id` a leaf of this instance's tree, where
   // that is safe now; true if it is one.
   bool MakeLeaf(RegionId id);
+  // Applies the next known change if step x comes after it and this
+  // instance may: true when x may be learnt as to membership.
+  bool Members(const Exemplar& x);
+  void ApplyChange(const MemberChange& c);
+  // A joiner: true once it may learn (its join and the splits before it known).
+  bool Joined();
   void Wait(std::string what) {
     if (!blocker_) blocker_ = std::move(what);
   }
@@ -175,6 +187,16 @@ class Shard {
   std::map<RegionId, std::uint64_t> split_of_;  // parents of splits not in the tree yet
   std::map<RegionId, Handover> pending_;        // handovers for this instance, not adopted
   std::optional<std::string> blocker_;
+  // Membership.
+  std::uint64_t located_ = 0;                      // 1 + the highest step learnt or located
+  std::optional<std::uint64_t> pause_at_;          // Pause()
+  std::map<std::uint32_t, MemberChange> changes_;  // known, not applied, by epoch
+  std::vector<MemberChange> applied_;
+  std::vector<Handover> departing_;
+  bool left_ = false;
+  bool joining_ = false;           // a joiner not joined yet
+  bool first_transition_ = false;  // a joiner: the first transition not queued yet
+  std::map<std::uint64_t, std::uint64_t> splits_before_;  // a joiner: AddSplitsBefore
 };
 
 }  // namespace iac

@@ -7,7 +7,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
+#include <optional>
+#include <random>
 
 #include "common/config/config.h"
 #include "common/iac/rng.h"
@@ -57,33 +60,50 @@ Oracle Learn(const Experiment& e, const WorldSpec& spec, const std::vector<Exemp
   return o;
 }
 
+// A change of the instances during a Bus run: `index` joins (index > n) or
+// leaves once the world has written the transition of step `at`.
+struct Change {
+  MemberChange::Kind kind;
+  std::uint32_t index;
+  std::uint64_t at;
+};
+
 // Shards on a simulated bus: each output goes to every live shard, one
-// random delivery at a time, between random Advance calls.
+// random delivery at a time, between random Advance calls. A joiner hears
+// the splits made before it (they are latched on the wire) in a random
+// order, and every other message from its start.
 class Bus {
  public:
   Bus(const Experiment& e, const WorldSpec& spec, std::uint32_t n, std::uint32_t r,
       std::uint64_t seed)
-      : rng_(seed) {
+      : e_(e), spec_(spec), n_(n), r_(r), rng_(seed) {
     for (std::uint32_t i = 1; i <= n; ++i) {
       shards_.push_back(
           std::make_unique<Shard>(spec, e.expert, e.regions, e.progress, ShardLayout{i, n, r}));
-      inbox_.emplace_back();
     }
+    inbox_.resize(n);
     alive_.assign(n, true);
   }
 
   // Runs until every live shard has learnt `xs`; kills shard `victim`
-  // (1-based; 0: none) once step `kill_at` is learnt somewhere.
-  void Run(const std::vector<Exemplar>& xs, std::uint32_t victim = 0, std::uint64_t kill_at = 0) {
-    std::size_t fed = 0;
+  // (1-based; 0: none) once step `kill_at` is learnt somewhere, and makes
+  // the `changes`, one at a time, in their order.
+  void Run(const std::vector<Exemplar>& xs, std::uint32_t victim = 0, std::uint64_t kill_at = 0,
+           std::vector<Change> changes = {}) {
     for (int round = 0; round < 10'000'000 && !Done(xs.size()); ++round) {
       if (victim && outputs.count(kill_at)) alive_[victim - 1] = false;
+      if (!changes.empty() && !change_ && fed_ >= changes.front().at) {
+        Begin(changes.front());
+        changes.erase(changes.begin());
+      }
+      Membership();
       const std::size_t i = rng_.Below(shards_.size());
       if (!alive_[i]) continue;
       switch (rng_.Below(4)) {
-        case 0:  // the world writes a few more transitions
-          for (std::size_t k = 0; k < 1 + rng_.Below(8) && fed < xs.size(); ++k, ++fed) {
-            for (auto& s : shards_) s->AddTransition(fed, xs[fed].sm, xs[fed].s_next);
+        case 0:  // the world writes a few more transitions, at most 256 ahead
+          for (std::size_t k = 0;
+               k < 1 + rng_.Below(8) && fed_ < std::min(xs.size(), Slowest() + 256); ++k, ++fed_) {
+            for (auto& s : shards_) s->AddTransition(fed_, xs[fed_].sm, xs[fed_].s_next);
           }
           break;
         case 1:
@@ -93,16 +113,98 @@ class Bus {
           Deliver(i);
       }
     }
+    // What is still on the wire arrives (a last split's hand-over, say).
+    for (std::size_t i = 0; i < shards_.size(); ++i) {
+      while (alive_[i] && !inbox_[i].empty()) Deliver(i);
+      if (alive_[i]) Advance(i);
+    }
+    ASSERT_TRUE(changes.empty() && !change_) << "a change was not made";
     for (std::size_t i = 0; i < shards_.size(); ++i) {
       ASSERT_TRUE(!alive_[i] || shards_[i]->next_step() == xs.size())
-          << "stuck; shard " << i + 1 << " waits for " << shards_[i]->Blocker().value_or("-");
+          << "stuck; shard " << i + 1 << " waits for " << shards_[i]->Blocker().value_or("-")
+          << State();
     }
   }
 
   std::map<std::uint64_t, ShardOutput> outputs;  // the first copy of each step's output
   std::vector<std::unique_ptr<Shard>> shards_;
+  std::vector<bool> alive_;  // false: killed, or left
 
  private:
+  struct Msg {
+    std::optional<ShardOutput> out;
+    std::vector<Handover> handovers;
+  };
+  // The protocol of docs/distribution.md: every member pauses and answers
+  // with the step it paused before; the change's step is the largest answer
+  // (and a joiner's first transition); the decision comes some rounds later.
+  void Begin(const Change& c) {
+    std::uint64_t step = fed_;  // a joiner's first transition
+    if (c.kind == MemberChange::Kind::kJoin) {
+      shards_.push_back(std::make_unique<Shard>(spec_, e_.expert, e_.regions, e_.progress,
+                                                ShardLayout{c.index, n_, r_}, Shard::Joining{}));
+      inbox_.emplace_back();
+      alive_.push_back(true);
+      std::vector<ShardOutput> latched;
+      for (const auto& [t, o] : outputs) {
+        if (o.result.split) latched.push_back(o);
+      }
+      std::shuffle(latched.begin(), latched.end(), std::mt19937_64(rng_.Below(1000)));
+      for (const ShardOutput& o : latched) {
+        shards_.back()->AddSplit(*o.result.split, o.left_owners, o.right_owners);
+      }
+      for (const MemberChange& d : decided_) shards_.back()->AddChange(d);  // latched too
+    }
+    for (std::size_t i = 0; i + (c.kind == MemberChange::Kind::kJoin) < shards_.size(); ++i) {
+      if (alive_[i]) step = std::max(step, shards_[i]->Pause());
+    }
+    change_ = MemberChange{c.kind, c.index, step, ++epoch_};
+
+    decide_in_ = 1 + rng_.Below(200);
+    joiner_told_ = c.kind != MemberChange::Kind::kJoin;
+  }
+  void Membership() {
+    if (!change_) return;
+    if (decide_in_ > 0 && --decide_in_ == 0) {
+      for (std::size_t i = 0; i < shards_.size(); ++i) {
+        if (alive_[i]) shards_[i]->AddChange(*change_);
+      }
+      decided_.push_back(*change_);
+    }
+    if (decide_in_ > 0) return;
+    for (std::size_t i = 0; i + 1 < shards_.size() && !joiner_told_; ++i) {
+      if (const auto k = shards_[i]->SplitsBefore(change_->step); k && alive_[i]) {
+        shards_.back()->AddSplitsBefore(change_->step, *k);
+        joiner_told_ = true;
+      }
+    }
+    const bool leaves = change_->kind == MemberChange::Kind::kLeave;
+    Shard& subject = *shards_[change_->index - 1];
+    if (leaves && subject.left()) {
+      alive_[change_->index - 1] = false;
+      const std::vector<Handover> departing = subject.TakeDeparting();
+      for (auto& box : inbox_) box.push_back(Msg{std::nullopt, departing});
+    }
+    if (joiner_told_ && (leaves ? subject.left() : subject.joined())) change_.reset();
+  }
+  std::string State() const {
+    std::string out;
+    for (std::size_t i = 0; i < shards_.size(); ++i) {
+      const Shard& s = *shards_[i];
+      out += "\n  shard " + std::to_string(i + 1) + (alive_[i] ? "" : " (gone)") + ": next step " +
+             std::to_string(s.next_step()) + ", " + std::to_string(s.changes().size()) +
+             " change(s) applied" + (s.left() ? ", left" : "") + "; waits for " +
+             s.Blocker().value_or("-");
+    }
+    return out;
+  }
+  std::size_t Slowest() const {
+    std::size_t slowest = fed_;
+    for (std::size_t i = 0; i < shards_.size(); ++i) {
+      if (alive_[i] && shards_[i]->joined()) slowest = std::min(slowest, shards_[i]->next_step());
+    }
+    return slowest;
+  }
   bool Done(std::size_t steps) const {
     for (std::size_t i = 0; i < shards_.size(); ++i) {
       if (alive_[i] && shards_[i]->next_step() < steps) return false;
@@ -116,24 +218,35 @@ class Bus {
         EXPECT_EQ(it->second.outcome, o.outcome);
         EXPECT_EQ(it->second.exemplars, o.exemplars);
       }
-      for (auto& box : inbox_) box.push_back(o);
+      for (auto& box : inbox_) box.push_back(Msg{o, o.handovers});
     });
   }
   void Deliver(std::size_t i) {
     auto& box = inbox_[i];
     if (box.empty()) return;
     const std::size_t k = rng_.Below(box.size());
-    const ShardOutput o = std::move(box[k]);
+    const Msg m = std::move(box[k]);
     box.erase(box.begin() + static_cast<std::ptrdiff_t>(k));
     Shard& s = *shards_[i];
-    if (o.result.split) s.AddSplit(*o.result.split, o.left_owners, o.right_owners);
-    s.AddOutcome(o.outcome.step, o.result.region, o.result.split.has_value());
-    for (const Handover& h : o.handovers) s.AddHandover(h);
+    if (m.out) {
+      const ShardOutput& o = *m.out;
+      if (o.result.split) s.AddSplit(*o.result.split, o.left_owners, o.right_owners);
+      s.AddOutcome(o.outcome.step, o.result.region, o.result.split.has_value());
+    }
+    for (const Handover& h : m.handovers) s.AddHandover(h);
   }
 
+  const Experiment& e_;
+  const WorldSpec& spec_;
+  std::uint32_t n_, r_;
   Rng rng_;
-  std::vector<std::vector<ShardOutput>> inbox_;
-  std::vector<bool> alive_;
+  std::size_t fed_ = 0;
+  std::vector<std::vector<Msg>> inbox_;
+  std::optional<MemberChange> change_;  // being made
+  std::vector<MemberChange> decided_;
+  std::uint32_t epoch_ = 0;
+  std::uint64_t decide_in_ = 0;
+  bool joiner_told_ = false;
 };
 
 class ShardTest : public ::testing::Test {
@@ -211,6 +324,60 @@ TEST_F(ShardTest, ALostReplicaLeavesTheOthersToFinish) {
     Bus bus(config_, spec_, 3, 2, 10 + kill_at);
     bus.Run(run_.steps, 1, kill_at);
     ExpectOracle(bus);
+  }
+}
+
+// Exemplars held over the live shards, and the owners they agree on.
+void ExpectHeldAndAgreed(const Bus& bus, std::uint64_t steps, std::uint32_t r) {
+  std::uint64_t held = 0;
+  const Shard* first = nullptr;
+  for (std::size_t i = 0; i < bus.shards_.size(); ++i) {
+    if (!bus.alive_[i]) continue;
+    const Shard& s = *bus.shards_[i];
+    held += s.learner().exemplar_count();
+    if (!first) first = &s;
+    EXPECT_EQ(s.ownership().members(), first->ownership().members());
+    for (RegionId id = 0; id < first->ownership().regions(); ++id) {
+      EXPECT_EQ(s.ownership().of(id), first->ownership().of(id)) << "region " << id;
+    }
+  }
+  EXPECT_EQ(held, r * steps);
+}
+
+TEST_F(ShardTest, AnInstanceThatJoinsTakesItsShareAndChangesNothing) {
+  using K = MemberChange::Kind;
+  for (std::uint64_t seed = 40; seed < 46; ++seed) {
+    Bus bus(config_, spec_, 2, 1, seed);
+    bus.Run(run_.steps, 0, 0, {{K::kJoin, 3, 200 + 50 * seed % 400}});
+    ExpectOracle(bus);
+    ExpectHeldAndAgreed(bus, run_.steps.size(), 1);
+    EXPECT_EQ(bus.shards_[0]->ownership().members(), (Owners{1, 2, 3}));
+    EXPECT_GT(bus.shards_[2]->learner().exemplar_count(), 0u) << "seed " << seed;
+  }
+}
+
+TEST_F(ShardTest, AnInstanceThatLeavesHandsItsRegionsOver) {
+  using K = MemberChange::Kind;
+  for (std::uint64_t seed = 50; seed < 56; ++seed) {
+    Bus bus(config_, spec_, 3, 1, seed);
+    bus.Run(run_.steps, 0, 0,
+            {{K::kLeave, static_cast<std::uint32_t>(1 + seed % 3), 300 + 40 * seed % 500}});
+    ExpectOracle(bus);
+    ExpectHeldAndAgreed(bus, run_.steps.size(), 1);
+    EXPECT_TRUE(bus.shards_[seed % 3]->left());
+  }
+}
+
+TEST_F(ShardTest, JoinsAndLeavesWithReplicasInTurn) {
+  using K = MemberChange::Kind;
+  for (std::uint64_t seed = 60; seed < 64; ++seed) {
+    Bus bus(config_, spec_, 3, 2, seed);
+    bus.Run(run_.steps, 0, 0,
+            {{K::kJoin, 4, 150}, {K::kLeave, 2, 500}, {K::kJoin, 5, 800}, {K::kLeave, 4, 1100}});
+    ExpectOracle(bus);
+    ExpectHeldAndAgreed(bus, run_.steps.size(), 2);
+    EXPECT_EQ(bus.shards_[0]->ownership().members(), (Owners{1, 3, 5}));
+    EXPECT_EQ(bus.shards_[0]->changes().size(), 4u);
   }
 }
 
