@@ -26,9 +26,11 @@ RUN rm -rf build build-* out \
  && cmake -S . -B /var/tmp/iac-build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DIAC_BENCHMARKS=OFF -DIAC_WERROR=OFF \
  && cmake --build /var/tmp/iac-build -j "$JOBS" \
-      --target iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-run \
+      --target iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-run iac-dashboard \
  && find /var/tmp/iac-build/services -maxdepth 2 -type f -name 'iac-*' -perm -u+x \
       -exec install -m 0755 {} /usr/local/bin/ \; \
+ && mkdir -p /usr/local/share/iac \
+ && cp -r /var/tmp/iac-build/services/dashboard-web /usr/local/share/iac/dashboard \
  && rm -rf /var/tmp/iac-build
 
 # Only loopback: the stack runs with host networking and this XML

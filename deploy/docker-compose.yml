@@ -15,7 +15,8 @@
 # default this one, deploy/), IAC_CONFIG (the experiment JSON as the
 # containers see it; default /config/experiment.json, i.e.
 # deploy/experiment.json), IAC_DOMAIN (DDS domain id, default 0), IAC_RUN_ID
-# (the run id, also the recording's name in the volume; default compose).
+# (the run id, also the recording's name in the volume; default compose),
+# IAC_DASHBOARD_PORT (the dashboard's port, default 8080).
 version: "3.8"
 
 x-iac-service: &iac-service
@@ -33,8 +34,26 @@ x-iac-service: &iac-service
     - ${IAC_CONFIG_DIR:-.}:/config:ro
 
 services:
+  # An observer, no role of the run (docs/dashboard.md): http://127.0.0.1:8080/
+  # on the host (host networking).
+  dashboard:
+    <<: *iac-service
+    command:
+      - iac-dashboard
+      - --config
+      - ${IAC_CONFIG:-/config/experiment.json}
+      - --domain
+      - ${IAC_DOMAIN:-0}
+      - --run-id
+      - ${IAC_RUN_ID:-compose}
+      - --dds-config
+      - /opt/iac/deploy/cyclonedds-loopback.xml
+      - --port
+      - ${IAC_DASHBOARD_PORT:-8080}
+
   recorder:
     <<: *iac-service
+    depends_on: [dashboard]
     command:
       - iac-recorder
       - --config

@@ -41,3 +41,20 @@ add_library(iac_robot_client robot/robot_client.cc)
 target_link_libraries(iac_robot_client PUBLIC iac_svc_world_bridge PRIVATE iac_warnings)
 add_executable(iac-robot-example robot/example_robot.cc)
 target_link_libraries(iac-robot-example PRIVATE iac_robot_client iac_warnings)
+
+# iac-dashboard (docs/dashboard.md): the run as a web page, live or from a
+# recording; cpp-httplib and Chart.js from Debian. The page's files are copied
+# beside the executable (dashboard-web/), where it looks for them.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(HTTPLIB REQUIRED IMPORTED_TARGET cpp-httplib)
+add_library(iac_dashboard dashboard/series.cc dashboard/board.cc dashboard/board_json.cc
+            dashboard/sources.cc)
+target_link_libraries(iac_dashboard PUBLIC iac_tools iac_analysis PRIVATE iac_warnings)
+add_executable(iac-dashboard dashboard/main.cc)
+target_link_libraries(iac-dashboard PRIVATE iac_dashboard PkgConfig::HTTPLIB iac_warnings)
+file(GLOB IAC_DASHBOARD_WEB CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/web/*)
+add_custom_target(iac_dashboard_web ALL
+                  COMMAND ${CMAKE_COMMAND} -E copy_directory ${CMAKE_CURRENT_SOURCE_DIR}/dashboard/web
+                          ${CMAKE_CURRENT_BINARY_DIR}/dashboard-web
+                  DEPENDS ${IAC_DASHBOARD_WEB})
+add_dependencies(iac-dashboard iac_dashboard_web)

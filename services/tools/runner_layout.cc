@@ -91,4 +91,10 @@ std::unique_ptr<World> LabelWorld(const std::optional<Experiment>& config,
   return nullptr;
 }
 
+std::vector<std::string> LabelValueNames(const std::string& world_name) {
+  if (world_name == "toy_room") return {"f1", "f2", "f3"};
+  if (world_name == "playground") return {"look", "bite", "bash"};
+  return {};
+}
+
 }  // namespace iac::tools

@@ -18,6 +18,10 @@
 #include "common/worlds/world.h"
 #include "idl/iac.h"
 
+namespace iac::mcap {
+class McapReader;
+}  // namespace iac::mcap
+
 namespace iac::tools {
 
 class RecordedRun {
@@ -68,5 +72,14 @@ class RecordedRun {
 // world `world_name`; null when the tools do not simulate it.
 std::unique_ptr<World> LabelWorld(const std::optional<Experiment>& config,
                                   const std::string& world_name);
+
+// The experiment.json attachment of a recording, if it has a valid one (a
+// refused one: a warning on stderr, and nullopt).
+std::optional<Experiment> RecordedConfig(mcap::McapReader& r);
+
+// The names of the values of the world's first label, the paper's figures 4
+// and 8: the toy room's zones f1, f2, f3, the playground's action kinds look,
+// bite, bash; empty for another world.
+std::vector<std::string> LabelValueNames(const std::string& world_name);
 
 }  // namespace iac::tools

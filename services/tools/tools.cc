@@ -399,9 +399,6 @@ int Export(const std::string& file, const Filter& f, const std::string& format,
 
 // ---- export --runner-layout
 
-namespace {
-
-// The experiment.json attachment of a recording, if it has a valid one.
 std::optional<Experiment> RecordedConfig(mcap::McapReader& r) {
   std::optional<Experiment> config;
   for (const mcap::Attachment& a : r.ReadAttachments()) {
@@ -415,6 +412,8 @@ std::optional<Experiment> RecordedConfig(mcap::McapReader& r) {
   }
   return config;
 }
+
+namespace {
 
 // Hands one recorded message to `run` if its topic is one the runner layout
 // needs. Returns false for a sample that does not decode or is refused.

@@ -16,6 +16,7 @@
 #include "common/dds/convert.h"
 #include "common/dds/raw.h"
 #include "common/dds/service.h"
+#include "services/tools/runner_layout.h"
 #include "services/tools/tools.h"
 
 namespace iac::tools {
@@ -25,13 +26,11 @@ using Clock = std::chrono::steady_clock;
 
 namespace {
 
-// The names of the first label's values (the paper's figures 4 and 8).
+// The name of value `v` of the first label (LabelValueNames), else the number.
 std::string ValueName(const std::string& world, int v) {
-  static const std::map<std::string, std::vector<std::string>> names = {
-      {"toy_room", {"f1", "f2", "f3"}}, {"playground", {"look", "bite", "bash"}}};
-  auto it = names.find(world);
-  if (it != names.end() && v >= 0 && static_cast<std::size_t>(v) < it->second.size())
-    return it->second[static_cast<std::size_t>(v)];
+  const std::vector<std::string> names = LabelValueNames(world);
+  if (v >= 0 && static_cast<std::size_t>(v) < names.size())
+    return names[static_cast<std::size_t>(v)];
   return std::to_string(v);
 }
 
