@@ -34,26 +34,8 @@ x-iac-service: &iac-service
     - ${IAC_CONFIG_DIR:-.}:/config:ro
 
 services:
-  # An observer, no role of the run (docs/dashboard.md): http://127.0.0.1:8080/
-  # on the host (host networking).
-  dashboard:
-    <<: *iac-service
-    command:
-      - iac-dashboard
-      - --config
-      - ${IAC_CONFIG:-/config/experiment.json}
-      - --domain
-      - ${IAC_DOMAIN:-0}
-      - --run-id
-      - ${IAC_RUN_ID:-compose}
-      - --dds-config
-      - /opt/iac/deploy/cyclonedds-loopback.xml
-      - --port
-      - ${IAC_DASHBOARD_PORT:-8080}
-
   recorder:
     <<: *iac-service
-    depends_on: [dashboard]
     command:
       - iac-recorder
       - --config
@@ -72,9 +54,27 @@ services:
       - ${IAC_CONFIG_DIR:-.}:/config:ro
       - recordings:/recordings
 
-  predictor:
+  # An observer, no role of the run (docs/dashboard.md): http://127.0.0.1:8080/
+  # on the host (host networking).
+  dashboard:
     <<: *iac-service
     depends_on: [recorder]
+    command:
+      - iac-dashboard
+      - --config
+      - ${IAC_CONFIG:-/config/experiment.json}
+      - --domain
+      - ${IAC_DOMAIN:-0}
+      - --run-id
+      - ${IAC_RUN_ID:-compose}
+      - --dds-config
+      - /opt/iac/deploy/cyclonedds-loopback.xml
+      - --port
+      - ${IAC_DASHBOARD_PORT:-8080}
+
+  predictor:
+    <<: *iac-service
+    depends_on: [dashboard]
     command:
       - iac-predictor
       - --config

@@ -57,7 +57,8 @@ bad_flag() {
 }
 
 # ---- the services and the robot example (ServiceMain)
-services=(iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-robot-example)
+# (and iac-dashboard, which keeps the same contract)
+services=(iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-robot-example iac-dashboard)
 for s in "${services[@]}"; do
   exe=$BIN/$s
   help "$s" "$exe"
@@ -70,6 +71,12 @@ for s in "${services[@]}"; do
   check 2 "IAC_DOMAIN=999 $s" env IAC_DOMAIN=999 "$exe" --set steps=0 &&
     stderr_has "$s" "^$s: error: IAC_DOMAIN"
 done
+
+check 2 "iac-dashboard --recording MISSING" "$BIN/iac-dashboard" --recording "$work/none.mcap" &&
+  stderr_has iac-dashboard "^iac-dashboard: error: .*none.mcap"
+check 2 "iac-dashboard --recording NOT-MCAP" "$BIN/iac-dashboard" --recording "$ROOT/README.md" --port 1 &&
+  stderr_has iac-dashboard "^iac-dashboard: error: .*README.md"
+check 2 "iac-dashboard --port 0" "$BIN/iac-dashboard" --port 0
 
 # ---- iac-tool and each subcommand
 tool=$BIN/iac-tool
@@ -154,6 +161,7 @@ help deploy/iac-stack "$ROOT/deploy/iac-stack"
 bad_flag iac-stack deploy/iac-stack "$ROOT/deploy/iac-stack" up
 check 2 "deploy/iac-stack (no subcommand)" "$ROOT/deploy/iac-stack"
 check 2 "deploy/iac-stack up --domain 999" "$ROOT/deploy/iac-stack" up --domain 999 --dry-run
+check 2 "deploy/iac-stack up --dashboard-port 0" "$ROOT/deploy/iac-stack" up --dashboard-port 0 --dry-run
 check 2 "deploy/iac-stack up --replicas 3 --predictors 2" "$ROOT/deploy/iac-stack" up --predictors 2 --replicas 3 --dry-run
 mkdir -p "$work/stack-dir"
 check 2 "deploy/iac-stack restart (no name)" "$ROOT/deploy/iac-stack" restart --out "$work/stack-dir" &&

@@ -43,14 +43,35 @@ WorldSpec Space() {
 }
 
 TEST(Board, TreeAndMapFromSplitsInAnyOrder) {
-  Board b({}, std::nullopt);
+  Board b({.run_id = "r"}, std::nullopt);
   const dds::WorldSpecSample spec(Space(), "r", 100);
   b.OnWorldSpec(spec.get());
   // Region 0 cut on m1 at 4 (children 1, 2), then 2 cut on m1 at 7 (3, 4),
   // then 1 on s0 at 0 (5, 6); the second arrives first and waits.
-  const SplitEvent s1{.step = 10, .parent = 0, .left = 1, .right = 2, .dim = 1, .cut = 4.0};
-  const SplitEvent s2{.step = 20, .parent = 2, .left = 3, .right = 4, .dim = 1, .cut = 7.0};
-  const SplitEvent s3{.step = 30, .parent = 1, .left = 5, .right = 6, .dim = 2, .cut = 0.0};
+  const SplitEvent s1{.step = 10,
+                      .parent = 0,
+                      .left = 1,
+                      .right = 2,
+                      .dim = 1,
+                      .cut = 4.0,
+                      .left_count = 1,
+                      .right_count = 1};
+  const SplitEvent s2{.step = 20,
+                      .parent = 2,
+                      .left = 3,
+                      .right = 4,
+                      .dim = 1,
+                      .cut = 7.0,
+                      .left_count = 1,
+                      .right_count = 1};
+  const SplitEvent s3{.step = 30,
+                      .parent = 1,
+                      .left = 5,
+                      .right = 6,
+                      .dim = 2,
+                      .cut = 0.0,
+                      .left_count = 1,
+                      .right_count = 1};
   b.OnSplit(dds::ToSample(s2, "r"));
   EXPECT_EQ(b.split_count(), 0u);
   b.OnSplit(dds::ToSample(s1, "r"));
@@ -84,7 +105,7 @@ TEST(Board, MissedHeartbeatsAndAge) {
   s.run_id = const_cast<char*>("r");
   s.role = iac_msgs_SELECTOR;
   s.state = iac_msgs_RUNNING;
-  for (std::uint64_t hb : {5, 6, 9, 10}) {  // 7 and 8 lost
+  for (std::uint64_t hb : {5u, 6u, 9u, 10u}) {  // 7 and 8 lost
     s.heartbeat = hb;
     s.step = hb * 100;
     b.OnStatus(s, static_cast<double>(hb));

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Tests deploy/iac-stack (up, status, logs, down, run, and its failures) on
-# stand-ins for the five services and for iac-tool: small shell scripts with
+# stand-ins for the five services, the dashboard and iac-tool: small shell scripts with
 # their names. A stand-in service logs what the real one logs and "publishes"
 # its status as a file in $FAKE_STATUS (role, run, state, step, pid); the
 # stand-in `iac-tool status` prints those files as the real one prints the
@@ -110,7 +110,7 @@ for f in "$FAKE_STATUS"/*; do
 done
 EOF
 chmod +x "$IAC_BUILD_DIR/services/iac-tool"
-for s in recorder:iac-recorder predictor:iac-predictor assessor:iac-assessor \
+for s in recorder:iac-recorder dashboard:iac-dashboard predictor:iac-predictor assessor:iac-assessor \
   selector:iac-selector world_bridge:iac-world-bridge; do
   mkdir -p "$IAC_BUILD_DIR/services/${s%%:*}"
   cp "$TMP/fake" "$IAC_BUILD_DIR/services/${s%%:*}/${s#*:}"
@@ -131,16 +131,27 @@ for s in recorder predictor assessor selector world_bridge; do
   grep -q -- "--domain 201 --run-id fake-1 " "$log" || fail "$s: not given the domain and run id"
 done
 grep -q -- "--out $OUT/fake-1.mcap" "$OUT/logs/recorder.log" || fail "the recorder is not told to write into $OUT"
+# The dashboard: an observer on port 8080, no role in --stack.
+grep -q -- "--domain 201 --run-id fake-1 --dds-config $xml --port 8080$" "$OUT/logs/dashboard.log" ||
+  fail "the dashboard is not given the domain, run id, loopback XML and port 8080"
+! grep -q -- "--stack" "$OUT/logs/dashboard.log" || fail "the dashboard is given --stack"
+"$STACK" up --dry-run --out "$TMP/dry" --dashboard-port 9191 >"$TMP/dry.txt"
+grep -q "iac-dashboard .* --port 9191$" "$TMP/dry.txt" || fail "--dashboard-port 9191 does not reach the dashboard"
+"$STACK" up --dry-run --out "$TMP/dry" --no-dashboard >"$TMP/dry.txt"
+! grep -q "iac-dashboard" "$TMP/dry.txt" || fail "--no-dashboard starts a dashboard"
+rc=0
+"$STACK" up --dry-run --out "$TMP/dry" --dashboard-port 0 >/dev/null 2>&1 || rc=$?
+[[ $rc == 2 ]] || fail "--dashboard-port 0 is not a usage error (exit $rc)"
 [[ $(grep -c '"steps": 100000' "$OUT/experiment.json") == 1 ]] || fail "--set did not reach $OUT/experiment.json"
 
 check "the states are read on the up's domain, of its run" \
   grep -q -- "--domain 201 --run-id fake-1 --dds-config $xml " "$FAKE_STATUS.args"
 
-# status: five alive, with the state and step they report; logs: one
+# status: six alive, with the state and step they report; logs: one
 # service's log.
 if "$STACK" status --out "$OUT" >"$TMP/status.log" 2>&1 &&
-  [[ $(grep -c ' alive ' "$TMP/status.log") == 5 ]]; then
-  ok "status shows five services alive"
+  [[ $(grep -c ' alive ' "$TMP/status.log") == 6 ]]; then
+  ok "status shows six services alive"
 else
   fail "status: $(cat "$TMP/status.log")"
 fi
@@ -160,7 +171,7 @@ fi
 if "$STACK" status --out "$OUT" >"$TMP/status2.log" 2>&1; then
   fail "status succeeds after down"
 fi
-check "down stops all five" test "$(grep -c 'dead: exit 0' "$TMP/status2.log")" = 5
+check "down stops all six" test "$(grep -c 'dead: exit 0' "$TMP/status2.log")" = 6
 [[ $(tail -n 1 "$TMP/down.log") == *"recorder: stopped"* ]] || fail "the recorder was not stopped last: $(cat "$TMP/down.log")"
 
 # run: up, the world bridge's steps, down, summary.
