@@ -136,8 +136,10 @@ function drawTree() {
   const box = document.getElementById("tree");
   box.textContent = "";
   const { nodes, leaves, depthMax } = layoutTree();
-  const dx = Math.max(14, Math.min(70, (box.clientWidth - 40) / Math.max(1, leaves))), dy = 44;
-  const labels = leaves <= 48;
+  // Fit the width (down to 3 px a leaf, then scroll) and about 640 px of height.
+  const dx = Math.max(3, Math.min(70, (box.clientWidth - 40) / Math.max(1, leaves)));
+  const dy = Math.max(14, Math.min(44, 640 / Math.max(1, depthMax)));
+  const labels = dx >= 45;
   const svg = svgEl("svg", { width: 40 + leaves * dx, height: 40 + (depthMax + 1) * dy }, box);
   const pos = (n) => [20 + n.x * dx + dx / 2, 20 + n.depth * dy];
   for (const n of nodes) {
@@ -153,7 +155,7 @@ function drawTree() {
     const s = n.split;
     const g = svgEl("g", s ? { class: "split", "data-region": n.id, "data-dim": s.dim,
       "data-cut": s.cut, "data-step": s.step } : { class: "leaf", "data-region": n.id }, svg);
-    svgEl("circle", { cx: x, cy: y, r: s ? 5 : 3 }, g);
+    svgEl("circle", { cx: x, cy: y, r: s ? Math.min(5, 1 + dx / 3) : Math.min(3, 1 + dx / 4) }, g);
     const name = s ? (dash.dims?.[s.dim] ?? `d${s.dim}`) : "";
     svgEl("title", {}, g).textContent = s
       ? `region ${n.id}: ${name} < ${s.cut.toPrecision(4)} at step ${s.step} -> ${s.left}, ${s.right}`
@@ -183,12 +185,15 @@ function drawMap() {
   const sx = (v) => pad + (w * (v - m.x[0])) / (m.x[1] - m.x[0] || 1);
   const sy = (v) => cv.height - pad - (h * (v - m.y[0])) / (m.y[1] - m.y[0] || 1);
   const max = Math.max(1e-12, ...m.leaves.map((l) => Math.abs(l.progress ?? 0)));
+  // Leaves cut on other dimensions overlap in this projection: half opaque.
+  g.globalAlpha = 0.5;
   for (const l of m.leaves) {
     g.fillStyle = progressColour(l.progress, max);
     g.fillRect(sx(l.x[0]), sy(l.y[1]), sx(l.x[1]) - sx(l.x[0]), sy(l.y[0]) - sy(l.y[1]));
     g.strokeStyle = "#374151";
     g.strokeRect(sx(l.x[0]), sy(l.y[1]), sx(l.x[1]) - sx(l.x[0]), sy(l.y[0]) - sy(l.y[1]));
   }
+  g.globalAlpha = 1;
   g.fillStyle = "#111"; g.font = "12px sans-serif";
   g.fillText(`${m.names[0]} (dim ${m.dims[0]})`, pad + w / 2 - 40, cv.height - 8);
   g.save(); g.translate(12, pad + h / 2 + 40); g.rotate(-Math.PI / 2);
