@@ -125,6 +125,29 @@ sigset_t BlockStopSignals() {
   return set;
 }
 
+// Reads `file` into the board; returns its last message's time (seconds).
+double LoadRecording(const std::string& file, SharedBoard& shared) {
+  const RecordingSummary s = ReadRecording(file, shared);
+  if (!s.complete)
+    std::fprintf(stderr, "iac-dashboard: warning: %s: %s\n", file.c_str(), s.problem.c_str());
+  std::fprintf(stderr, "iac-dashboard: %s: %llu messages, %zu splits\n", file.c_str(),
+               static_cast<unsigned long long>(s.messages), shared.board.split_count());
+  return s.end_s;
+}
+
+// RunLive on its thread; a failure is reported, sets `failed` and stops the
+// server as a signal would.
+void Live(const LiveOptions& o, SharedBoard& shared, const std::atomic<bool>& stop,
+          std::atomic<bool>& failed) {
+  try {
+    RunLive(o, shared, stop);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "iac-dashboard: error: reading the run's topics: %s\n", e.what());
+    failed = true;
+    kill(getpid(), SIGTERM);
+  }
+}
+
 int Serve(const Args& a, const sigset_t& stop_signals) {
   const std::optional<fs::path> web = WebDir(a);
   if (!web) {
@@ -137,16 +160,7 @@ int Serve(const Args& a, const sigset_t& stop_signals) {
   BoardOptions bo = a.board;
   bo.run_id = a.run_id;
   SharedBoard shared(bo, config);
-  double end_s = 0;
-  if (!a.recording.empty()) {
-    const RecordingSummary s = ReadRecording(a.recording, shared);
-    end_s = s.end_s;
-    if (!s.complete)
-      std::fprintf(stderr, "iac-dashboard: warning: %s: %s\n", a.recording.c_str(),
-                   s.problem.c_str());
-    std::fprintf(stderr, "iac-dashboard: %s: %llu messages, %zu splits\n", a.recording.c_str(),
-                 static_cast<unsigned long long>(s.messages), shared.board.split_count());
-  }
+  const double end_s = a.recording.empty() ? 0.0 : LoadRecording(a.recording, shared);
   httplib::Server srv;
   // SO_REUSEADDR only: cpp-httplib's default adds SO_REUSEPORT, with which a
   // second dashboard would share a port that is in use instead of failing.
@@ -162,9 +176,17 @@ int Serve(const Args& a, const sigset_t& stop_signals) {
                  a.host.c_str(), a.port);
     return iac::cli::kFailure;
   }
-  std::atomic<bool> stop{false};
+  if (a.recording.empty()) {
+    try {
+      UseDdsConfig(a.live);
+    } catch (const std::runtime_error& e) {
+      std::fprintf(stderr, "iac-dashboard: error: %s\n", e.what());
+      return iac::cli::kUsage;  // a missing --dds-config file
+    }
+  }
+  std::atomic<bool> stop{false}, failed{false};
   std::thread live;
-  if (a.recording.empty()) live = std::thread([&] { RunLive(a.live, shared, stop); });
+  if (a.recording.empty()) live = std::thread([&] { Live(a.live, shared, stop, failed); });
   std::thread http([&] { srv.listen_after_bind(); });
   std::fprintf(stderr, "iac-dashboard: serving %s on http://%s:%d/\n",
                a.recording.empty() ? "the live run" : a.recording.c_str(), a.host.c_str(), a.port);
@@ -175,7 +197,7 @@ int Serve(const Args& a, const sigset_t& stop_signals) {
   srv.stop();
   http.join();
   if (live.joinable()) live.join();
-  return iac::cli::kOk;
+  return failed ? iac::cli::kFailure : iac::cli::kOk;
 }
 
 }  // namespace

@@ -93,9 +93,12 @@ struct TopicReader {
 
 }  // namespace
 
-void RunLive(const LiveOptions& o, SharedBoard& shared, const std::atomic<bool>& stop) {
+void UseDdsConfig(const LiveOptions& o) {
   dds::ConfigureCyclone(o.dds_config.empty() ? dds::DefaultDdsConfig() : o.dds_config,
                         !o.dds_config.empty());
+}
+
+void RunLive(const LiveOptions& o, SharedBoard& shared, const std::atomic<bool>& stop) {
   dds::Participant p(static_cast<dds_domainid_t>(o.domain));
   std::vector<std::unique_ptr<TopicReader>> readers;
   dds::WaitSet ws(p);

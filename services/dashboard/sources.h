@@ -45,8 +45,12 @@ struct LiveOptions {
   std::uint32_t domain = 0;
   std::string dds_config;  // default: the repository's loopback XML
 };
+// Points Cyclone at the Cyclone XML (default: the loopback one); throws
+// std::runtime_error naming a missing file. Before RunLive.
+void UseDdsConfig(const LiveOptions& o);
 // Reads the run's topics (readers no writer waits for, so the dashboard is
-// never part of the run) into `board` until `stop` is set.
+// never part of the run) into `board` until `stop` is set; throws on a DDS
+// failure.
 void RunLive(const LiveOptions& o, SharedBoard& shared, const std::atomic<bool>& stop);
 
 // Seconds on the steady clock: the `now_s` of live samples and states.

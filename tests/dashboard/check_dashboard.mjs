@@ -18,7 +18,19 @@ const problems = [];
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 const fail = (what) => { console.error(`FAIL: ${what}`); process.exitCode = 1; };
 
+// Waits until the server answers (the stack may still be coming up).
+async function serverUp() {
+  for (let i = 0; i < 300; i++) {
+    try {
+      if ((await fetch(`${url}api/state`)).ok) return;
+    } catch { /* not listening yet */ }
+    await sleep(100);
+  }
+  throw new Error(`no answer from ${url} in 30 s`);
+}
+
 async function openPage(browser) {
+  await serverUp();
   const page = await browser.newPage();
   await page.setViewport({ width: 1400, height: 1500 });
   page.on("console", (m) => { if (m.type() === "error") problems.push(`console: ${m.text()}`); });
@@ -57,6 +69,8 @@ function toolStep(tool, domain, runId) {
 }
 
 async function live(page, [tool, domain, runId, steps, shot]) {
+  // From the first share point on (the run has begun).
+  await page.waitForFunction(() => window.dashboard.shares.length > 0, { timeout: 30000, polling: 100 });
   const a = await snapshot(page);
   for (const id of ["shares", "errors", "progress", "map"])
     if (!a.canvases.includes(id)) fail(`no canvas #${id}`);

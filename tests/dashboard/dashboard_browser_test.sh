@@ -10,6 +10,9 @@
 # 2. iac-dashboard --recording on that recording: the page's tree equals
 #    splits.csv again, and its shares curve equals the zone shares of
 #    trace.csv in windows of 250 steps (analysis::WindowShares' rule).
+# STEPS (30000, IAC_DASHBOARD_TEST_STEPS) is long enough for the browser to
+# see the run go on (about 12 s here; longer under ASan, which only widens
+# the window).
 # Neither page may log a console error or fail a request.
 # Exits 77 (ctest SKIP) only when chromium, node or npm is missing.
 set -euo pipefail
@@ -18,7 +21,7 @@ HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
 TOOL=$BUILD/services/iac-tool
 export CYCLONEDDS_URI=file://$ROOT/deploy/cyclonedds-loopback.xml IAC_BUILD_DIR=$BUILD
-STEPS=${IAC_DASHBOARD_TEST_STEPS:-50000}
+STEPS=${IAC_DASHBOARD_TEST_STEPS:-30000}
 for x in /usr/bin/chromium node npm; do
   command -v "$x" >/dev/null || { echo "SKIP: $x is missing"; exit 77; }
 done
@@ -56,10 +59,14 @@ if ! installed; then
 fi
 
 # ---- 1. live
+# The browser starts while the stack comes up and opens the page as soon as
+# the dashboard (started before the roles) answers.
 "$ROOT/deploy/iac-stack" up --out "$W/out" --domain "$DOM" --run-id dash --set steps="$STEPS" \
-  --set seed=4 --dashboard-port "$PORT" >"$W/up.log" 2>&1 || { cat "$W/up.log"; exit 1; }
+  --set seed=4 --dashboard-port "$PORT" >"$W/up.log" 2>&1 &
+up=$!
 node "$HERE/check_dashboard.mjs" "$NPM" live "http://127.0.0.1:$PORT/" "$TOOL" "$DOM" dash "$STEPS" \
   "${IAC_DASHBOARD_SCREENSHOT:-}" >"$W/live.json" 2>"$W/live.err" || fail "the live page: $(cat "$W/live.err")"
+wait "$up" || { cat "$W/up.log"; exit 1; }
 head -n 1 "$W/live.json"
 # The recorder ends once every role is done; the dashboard stays until down.
 for _ in $(seq 1 300); do [[ -s "$W/out/rc/recorder" ]] && break; sleep 0.1; done
