@@ -14,6 +14,7 @@
 # see the run go on (about 12 s here; longer under ASan, which only widens
 # the window).
 # Neither page may log a console error or fail a request.
+# IAC_DASHBOARD_SCREENSHOT=PNG also saves the live page mid-run.
 # Exits 77 (ctest SKIP) only when chromium, node or npm is missing.
 set -euo pipefail
 BUILD=$1 NPM=$2 W=$3
