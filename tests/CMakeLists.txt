@@ -68,6 +68,16 @@ foreach(svc world_bridge predictor shard assessor selector chaos)
            COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_restart_test.sh ${PROJECT_BINARY_DIR} ${svc})
   set_tests_properties(stack_restart_${svc} PROPERTIES TIMEOUT 240)
 endforeach()
+# iac-stack add / remove: a predictor instance joins a lockstep run, another
+# leaves it cleanly; the run equals iac-run (docs/distribution.md). _replicas:
+# with R = 2; _restart: the joiner SIGKILLed and restarted from the recording.
+add_test(NAME stack_join
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_join_test.sh ${PROJECT_BINARY_DIR} 1)
+add_test(NAME stack_join_replicas
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_join_test.sh ${PROJECT_BINARY_DIR} 2)
+add_test(NAME stack_join_restart
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/stack_join_test.sh ${PROJECT_BINARY_DIR} 1 restart)
+set_tests_properties(stack_join stack_join_replicas stack_join_restart PROPERTIES TIMEOUT 240)
 # iac-stack run --secure (DDS Security, docs/security.md) equals iac-run while a
 # participant without a certificate, and one without MotorCommand permission,
 # try to reach the stack.

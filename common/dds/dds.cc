@@ -137,6 +137,13 @@ void EnableWriteBatching() {
 
 bool WriteBatching() { return g_batching.load(std::memory_order_relaxed); }
 
+bool WriterBase::WaitForAcks(std::chrono::milliseconds timeout) const {
+  const dds_return_t rc = dds_wait_for_acks(get(), DDS_MSECS(timeout.count()));
+  if (rc == DDS_RETCODE_TIMEOUT) return false;
+  Check(rc, "dds_wait_for_acks");
+  return true;
+}
+
 void WriterBase::Flush() { dds_write_flush(get()); }  // returns nothing in 0.10
 
 WriterBase::WriterBase(const Participant& p, dds_entity_t topic, const Qos& qos)

@@ -6,6 +6,7 @@
 
 #include <dds/dds.h>
 
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <span>
@@ -166,6 +167,9 @@ class WriterBase : public Entity {
   std::vector<std::string> MatchedReaderUserData() const;
   // Sends what the writer has queued (write batching).
   void Flush();
+  // Waits until every matched reader has acknowledged what was written, for
+  // at most `timeout`; false if some has not.
+  bool WaitForAcks(std::chrono::milliseconds timeout) const;
   // With write batching on, Write() leaves the sample queued until Flush()
   // (or until a packet is full).
   void Defer() { deferred_ = true; }

@@ -121,6 +121,11 @@ nlohmann::json ToJson(const iac_msgs_RegionHandover& m) {
       {"retry_at", m.retry_at}};
 }
 
+nlohmann::json ToJson(const iac_msgs_PredictorMembership& m) {
+  return {{"run_id", View(m.run_id)}, {"epoch", m.epoch},   {"kind", m.kind}, {"change", m.change},
+          {"subject", m.subject},     {"sender", m.sender}, {"step", m.step}, {"splits", m.splits}};
+}
+
 nlohmann::json ToJson(const iac_msgs_RegionStats& m) {
   return {{"region", m.region},
           {"run_id", View(m.run_id)},

@@ -19,5 +19,6 @@ nlohmann::json ToJson(const iac_msgs_RegionStats& m);
 nlohmann::json ToJson(const iac_msgs_LearningProgress& m);
 nlohmann::json ToJson(const iac_msgs_ServiceStatus& m);
 nlohmann::json ToJson(const iac_msgs_RegionHandover& m);
+nlohmann::json ToJson(const iac_msgs_PredictorMembership& m);
 
 }  // namespace iac::dds

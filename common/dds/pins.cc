@@ -6,6 +6,8 @@
 #include <utility>
 #include <vector>
 
+#include "common/iac/ownership.h"
+
 namespace iac::dds {
 namespace {
 
@@ -53,7 +55,8 @@ std::optional<ParsedWriterTag> ParseWriterTag(std::string_view user_data) {
 
 bool NamesPredictor(std::string_view name, std::uint32_t predictors) {
   if (predictors <= 1) return name == kPredictor;
-  for (std::uint32_t k = 1; k <= predictors; ++k) {
+  // Instances that join later have indices above N (docs/distribution.md).
+  for (std::uint32_t k = 1; k <= kMaxInstances; ++k) {
     if (name == std::string(kPredictor) + "-" + std::to_string(k)) return true;
   }
   return false;

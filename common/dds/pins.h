@@ -43,8 +43,9 @@ struct ParsedWriterTag {
 };
 std::optional<ParsedWriterTag> ParseWriterTag(std::string_view user_data);
 
-// Whether `name` names one of the `predictors` instances of a run:
-// "predictor" when there is one, else "predictor-1" ... "predictor-N".
+// Whether `name` names a predictor instance of a run of `predictors`:
+// "predictor" when there is one, else "predictor-K" for K in 1 ...
+// kMaxInstances (instances that join have indices above N).
 bool NamesPredictor(std::string_view name, std::uint32_t predictors);
 
 // The identity a matched writer declares: its GUID, its participant's and its

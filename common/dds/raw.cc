@@ -29,6 +29,7 @@ const std::vector<RawTopic>& StackRawTopics() {
     add(TopicId::kLearningProgress, &iac_msgs_LearningProgress_desc);
     add(TopicId::kServiceStatus, &iac_msgs_ServiceStatus_desc);
     add(TopicId::kRegionHandover, &iac_msgs_RegionHandover_desc);
+    add(TopicId::kPredictorMembership, &iac_msgs_PredictorMembership_desc);
     return t;
   }();
   return topics;
@@ -378,6 +379,8 @@ nlohmann::json SampleJson(TopicId id, const void* s) {
       return ToJson(*static_cast<const iac_msgs_ServiceStatus*>(s));
     case TopicId::kRegionHandover:
       return ToJson(*static_cast<const iac_msgs_RegionHandover*>(s));
+    case TopicId::kPredictorMembership:
+      return ToJson(*static_cast<const iac_msgs_PredictorMembership*>(s));
   }
   return nullptr;
 }

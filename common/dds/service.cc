@@ -181,6 +181,7 @@ SignalWatcher::SignalWatcher() {
   sigemptyset(&set);
   sigaddset(&set, SIGINT);
   sigaddset(&set, SIGTERM);
+  sigaddset(&set, SIGUSR1);
   pthread_sigmask(SIG_BLOCK, &set, nullptr);
   thread_ = std::thread([this, set] {
     const timespec tick{0, 100 * 1000 * 1000};
@@ -237,6 +238,13 @@ void Service::Wake() noexcept {
   } catch (const std::exception& e) {
     spdlog::warn("cannot wake the waitset: {}", e.what());
   }
+}
+
+void Service::OnUserSignal() { spdlog::info("SIGUSR1: nothing to do for this service"); }
+
+void Service::UserSignal() {
+  OnUserSignal();
+  Wake();
 }
 
 void Service::RequestStop() {
@@ -585,6 +593,7 @@ int ServiceMain(
   }
   Service* s = service.get();
   signals.OnSignal([s](int sig) {
+    if (sig == SIGUSR1) return s->UserSignal();
     spdlog::info("signal {}: stopping", sig);
     s->RequestStop();
   });

@@ -124,6 +124,8 @@ class Service {
   int Run();
   // Asks Run() to return soon. Thread-safe (not async-signal-safe).
   void RequestStop();
+  // SIGUSR1: OnUserSignal(), then a wake-up. Thread-safe (not async-signal-safe).
+  void UserSignal();
 
   Role role() const { return role_; }
   const std::string& run_id() const { return run_id_; }
@@ -132,6 +134,9 @@ class Service {
  protected:
   // Takes what the readers hold and acts on it; called after every wake-up.
   virtual void Poll() = 0;
+  // SIGUSR1, from the signal thread (so: set a flag; Poll() follows). By
+  // default logged and ignored; the predictor leaves the set of instances.
+  virtual void OnUserSignal();
   // Whether the service can take part in a run apart from DDS matching (the
   // predictor and the selector need the world spec first).
   virtual bool Prepared() const { return true; }

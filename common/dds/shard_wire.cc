@@ -134,4 +134,42 @@ std::uint64_t Digest(const iac_msgs_RegionStats& m) {
       .value();
 }
 
+MembershipMsg ToMembership(const iac_msgs_PredictorMembership& m) {
+  if (m.kind < 1 || m.kind > 6) {
+    throw SampleError("membership kind " + std::to_string(m.kind) + " is not in [1, 6]");
+  }
+  if (m.change < 1 || m.change > 2) {
+    throw SampleError("membership change " + std::to_string(m.change) + " is not 1 or 2");
+  }
+  if (m.epoch == 0) throw SampleError("membership epoch 0 (they start at 1)");
+  for (std::uint32_t i : {m.subject, m.sender}) {
+    if (i < 1 || i > kMaxInstances) {
+      throw SampleError("predictor instance " + std::to_string(i) + " is not in [1, " +
+                        std::to_string(kMaxInstances) + "]");
+    }
+  }
+  MembershipMsg msg;
+  msg.kind = static_cast<MembershipMsg::Kind>(m.kind);
+  msg.epoch = m.epoch;
+  msg.change = static_cast<MemberChange::Kind>(m.change);
+  msg.subject = m.subject;
+  msg.sender = m.sender;
+  msg.step = m.step;
+  msg.splits = m.splits;
+  return msg;
+}
+
+iac_msgs_PredictorMembership MembershipSample(const MembershipMsg& msg, const std::string& run_id) {
+  iac_msgs_PredictorMembership s{};
+  s.run_id = Str(run_id);
+  s.epoch = msg.epoch;
+  s.kind = static_cast<std::uint8_t>(msg.kind);
+  s.change = static_cast<std::uint8_t>(msg.change);
+  s.subject = msg.subject;
+  s.sender = msg.sender;
+  s.step = msg.step;
+  s.splits = msg.splits;
+  return s;
+}
+
 }  // namespace iac::dds

@@ -49,6 +49,30 @@ class CopyFilter {
   std::deque<std::uint64_t> order_;
 };
 
+// A PredictorMembership sample (docs/distribution.md, "Joining and leaving").
+struct MembershipMsg {
+  enum class Kind : std::uint8_t {
+    kJoinRequest = 1,
+    kLeaveRequest = 2,
+    kAnswer = 3,
+    kDecision = 4,
+    kSplitsBefore = 5,
+    kWithdrawn = 6,
+  };
+  Kind kind = Kind::kAnswer;
+  std::uint32_t epoch = 0;
+  MemberChange::Kind change = MemberChange::Kind::kJoin;
+  std::uint32_t subject = 0, sender = 0;
+  std::uint64_t step = 0, splits = 0;
+  // The change a decision (or a request) names.
+  MemberChange Change() const { return MemberChange{change, subject, step, epoch}; }
+};
+// Throws SampleError for a kind or change out of range, an epoch of 0 or an
+// instance index outside [1, kMaxInstances].
+MembershipMsg ToMembership(const iac_msgs_PredictorMembership& m);
+// The sample of `msg` (its run id a view of `run_id`, which must outlive it).
+iac_msgs_PredictorMembership MembershipSample(const MembershipMsg& msg, const std::string& run_id);
+
 // Digests of what a copy must repeat exactly, and the keys they go by.
 std::uint64_t Digest(const iac_msgs_PredictionError& m);
 std::uint64_t Digest(const iac_msgs_RegionSplit& m);

@@ -61,6 +61,11 @@ const std::array<TopicInfo, kTopicCount>& TopicTable() {
        "iac_msgs::RegionHandover",
        {kPredictor, kRecorder},
        {kPredictor}},
+      {TopicId::kPredictorMembership,
+       "iac/predictor_membership",
+       "iac_msgs::PredictorMembership",
+       {kPredictor, kRecorder, kTool},
+       {kPredictor}},
   }};
   return table;
 }
@@ -75,6 +80,7 @@ Qos TopicQos(TopicId id) {
   switch (id) {
     case TopicId::kWorldSpec:
     case TopicId::kRegionSplit:
+    case TopicId::kPredictorMembership:
       return LatchedQos();
     case TopicId::kSensorState:  // the latest: where a restarted selector resumes
     case TopicId::kRegionStats:

@@ -36,8 +36,9 @@ enum class TopicId {
   kLearningProgress,
   kServiceStatus,
   kRegionHandover,
+  kPredictorMembership,
 };
-inline constexpr std::size_t kTopicCount = 10;
+inline constexpr std::size_t kTopicCount = 11;
 
 // One row of the topic table.
 struct TopicInfo {
@@ -76,6 +77,7 @@ IAC_DDS_TOPIC(iac_msgs_RegionStats, TopicId::kRegionStats)
 IAC_DDS_TOPIC(iac_msgs_LearningProgress, TopicId::kLearningProgress)
 IAC_DDS_TOPIC(iac_msgs_ServiceStatus, TopicId::kServiceStatus)
 IAC_DDS_TOPIC(iac_msgs_RegionHandover, TopicId::kRegionHandover)
+IAC_DDS_TOPIC(iac_msgs_PredictorMembership, TopicId::kPredictorMembership)
 #undef IAC_DDS_TOPIC
 
 // Creates the topic of type T with its table name and QoS.

@@ -108,9 +108,9 @@ void Ownership::Join(std::uint32_t index) {
 
 std::vector<std::pair<RegionId, Owners>> Ownership::Leave(std::uint32_t index, std::uint64_t at) {
   if (!Contains(members_, index) || members_.size() <= replicas_) {
-    throw std::invalid_argument("predictor " + std::to_string(index) + " cannot leave the members " +
-                                Text(members_) + " with " + std::to_string(replicas_) +
-                                " replica(s) a region");
+    throw std::invalid_argument("predictor " + std::to_string(index) +
+                                " cannot leave the members " + Text(members_) + " with " +
+                                std::to_string(replicas_) + " replica(s) a region");
   }
   std::vector<std::uint64_t> load = Loads(at);
   members_.erase(std::lower_bound(members_.begin(), members_.end(), index));

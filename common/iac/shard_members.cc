@@ -120,7 +120,10 @@ bool Shard::Joined() {
     changes_.erase(changes_.begin());
   }
   while (!queue_.empty() && queue_.front().step < join.step) queue_.pop_front();
-  frontier_ = located_ = join.step;
+  located_ = join.step;
+  // Past its step when it was given every outcome from step 0 on (a restart
+  // from the recording).
+  frontier_ = std::max(frontier_, join.step);
   outcomes_.erase(outcomes_.begin(), outcomes_.lower_bound(join.step));
   MoveFrontier();
   joining_ = false;

@@ -5,6 +5,7 @@
 
 int main(int argc, char** argv) {
   iac::ShardLayout layout;
+  bool joins = false;
   return iac::dds::ServiceMain(
       argc, argv, "predictor",
       "iac-predictor: learns every Transition with iac::Learner (regions, experts, paper\n"
@@ -19,13 +20,17 @@ int main(int argc, char** argv) {
                        "instances that keep each region (1..N); with 2 or more, a lost "
                        "instance leaves the others to go on")
             ->capture_default_str();
+        app.add_flag("--join", joins,
+                     "join a running set of --predictors N instances as instance --shard K > N "
+                     "(docs/distribution.md, \"Joining and leaving\"); SIGUSR1 makes an "
+                     "instance leave, handing its regions over");
       },
       [&](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
         iac::dds::ServiceOptions opts = o;
         layout.count = opts.predictors;
-        if ((opts.name.empty() || opts.name == "predictor") && layout.count > 1) {
+        if ((opts.name.empty() || opts.name == "predictor") && (layout.count > 1 || joins)) {
           opts.name = "predictor-" + std::to_string(layout.index);
         }
-        return std::make_unique<iac::svc::Predictor>(opts, e, layout);
+        return std::make_unique<iac::svc::Predictor>(opts, e, layout, joins);
       });
 }

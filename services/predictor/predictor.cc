@@ -18,9 +18,11 @@ namespace {
 constexpr std::uint64_t kRepublish = 64;
 }  // namespace
 
-Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout)
+Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout,
+                     bool joins)
     : Service(dds::Role::kPredictor, opts, config),
       layout_(layout),
+      joins_(joins),
       spec_topic_(dds::MakeTopic<iac_msgs_WorldSpec>(participant_)),
       spec_reader_(AddReader(spec_topic_)),
       transition_topic_(dds::MakeTopic<iac_msgs_Transition>(participant_)),
@@ -32,8 +34,9 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
       stats_topic_(dds::MakeTopic<iac_msgs_RegionStats>(participant_)),
       stats_writer_(AddWriter(stats_topic_)),
       handover_topic_(dds::MakeTopic<iac_msgs_RegionHandover>(participant_)),
-      handover_writer_(AddWriter(handover_topic_)) {
-  if (const auto e = Invalid(layout)) throw ConfigError(e->field, e->reason);
+      handover_writer_(AddWriter(handover_topic_)),
+      membership_topic_(dds::MakeTopic<iac_msgs_PredictorMembership>(participant_)) {
+  if (const auto e = Invalid(layout, joins)) throw ConfigError(e->field, e->reason);
   if (layout.count != opts.predictors) {
     throw ConfigError("shard", "a layout of " + std::to_string(layout.count) +
                                    " instances in a run of --predictors " +
@@ -44,6 +47,8 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
     peer_errors_.emplace(AddReader(error_topic_, true));
     peer_splits_.emplace(AddReader(split_topic_, true));
     peer_handovers_.emplace(AddReader(handover_topic_, true));
+    membership_reader_.emplace(AddReader(membership_topic_, true));
+    membership_writer_.emplace(AddWriter(membership_topic_));
   }
   RequireReaders(error_writer_, TopicId::kPredictionError);
   RequireReaders(split_writer_, TopicId::kRegionSplit);
@@ -72,9 +77,48 @@ void Predictor::Poll() {
   }
   TakeTransitions();
   TakePeers();
+  Membership();
   shard_->Advance([&](const ShardOutput& out) { Publish(out); });
+  Membership();  // a pause or a change applied may have something to say
+  if (shard_->left()) return Depart();
   set_step(shard_->next_step());
   Report();
+}
+
+void Predictor::Membership() {
+  if (!membership_) return;
+  if (leave_.exchange(false)) {
+    if (!shard_->joined() || state() == dds::State::kDone) {
+      spdlog::warn("SIGUSR1: nothing to leave ({})", shard_->joined() ? "done" : "not joined yet");
+    } else {
+      membership_->RequestLeave();
+    }
+  }
+  Take(*membership_reader_, TopicId::kPredictorMembership,
+       [&](const iac_msgs_PredictorMembership& m) { membership_->Take(dds::ToMembership(m)); });
+  for (const auto& msg : membership_->Poll(std::chrono::steady_clock::now())) {
+    membership_writer_->Write(dds::MembershipSample(msg, run_id_));
+    CountPublished();
+  }
+}
+
+void Predictor::Depart() {
+  if (state() == dds::State::kDone) return;
+  const std::vector<Handover> gone = shard_->TakeDeparting();
+  std::uint64_t rows = 0;
+  for (const Handover& h : gone) {
+    handover_writer_.Write(dds::HandoverSample(h, run_id_).sample);
+    CountPublished();
+    rows += h.state.rows.size() / (spec_->sm_dim() + spec_->sensors.size());
+  }
+  // Once its peers have them: an instance that leaves loses nothing.
+  const bool acked = handover_writer_.WaitForAcks(std::chrono::seconds(5)) &&
+                     membership_writer_->WaitForAcks(std::chrono::seconds(5));
+  if (!acked) spdlog::warn("not every reader acknowledged the hand-overs within 5 s");
+  const MemberChange& c = shard_->changes().back();
+  spdlog::info("left before step {} (change {}): handed {} regions ({} exemplars) over", c.step,
+               c.epoch, gone.size(), rows);
+  SetState(dds::State::kDone);
 }
 
 void Predictor::Report() {
@@ -96,6 +140,9 @@ void Predictor::Report() {
 
 std::optional<dds::Awaited> Predictor::Awaiting() const {
   if (!shard_ || (steps_ != 0 && shard_->next_step() >= steps_)) return std::nullopt;
+  if (membership_) {
+    if (const auto b = membership_->Blocker()) return dds::Awaited{dds::Role::kPredictor, *b};
+  }
   if (const auto b = shard_->Blocker()) return dds::Awaited{dds::Role::kPredictor, *b};
   return dds::Awaited{dds::Role::kWorldBridge,
                       "the transition of step " + std::to_string(shard_->next_step())};
@@ -105,8 +152,14 @@ void Predictor::TakeSpec() {
   TakeWorldSpec(spec_reader_, spec_, steps_, [&](WorldSpec spec, std::uint64_t steps) {
     // The config's parameters with the world's dimensions; a parameter that
     // does not fit the spec is a bad config, not a bad sample.
-    shard_ =
-        std::make_unique<Shard>(spec, config_.expert, config_.regions, config_.progress, layout_);
+    shard_ = joins_ ? std::make_unique<Shard>(spec, config_.expert, config_.regions,
+                                              config_.progress, layout_, Shard::Joining{})
+                    : std::make_unique<Shard>(spec, config_.expert, config_.regions,
+                                              config_.progress, layout_);
+    if (sharded()) {
+      membership_ = std::make_unique<MembershipAgent>(*shard_, layout_.index, layout_.count, joins_,
+                                                      std::chrono::steady_clock::now());
+    }
     spec_ = std::move(spec);
     steps_ = steps;
     spdlog::info(
@@ -167,6 +220,11 @@ void Predictor::Recover() {
 }
 
 void Predictor::FeedRecordedPeers(const RecordedRun& run) {
+  // The changes of the instances first: the steps learnt after them depend on them.
+  for (const auto& bytes : run.membership) {
+    dds::DecodedSample d(&iac_msgs_PredictorMembership_desc, bytes);
+    membership_->Take(dds::ToMembership(d.as<iac_msgs_PredictorMembership>()));
+  }
   // Splits before outcomes: an outcome that says "split" is known with its split.
   for (const auto& [step, split] : run.splits) {
     const auto& [left, right] = run.split_owners.at(step);

@@ -8,6 +8,7 @@
 // changed. Region ids are global to the run.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -16,6 +17,7 @@
 
 #include "common/dds/service.h"
 #include "common/iac/shard.h"
+#include "services/predictor/membership.h"
 
 namespace iac::svc {
 
@@ -23,14 +25,19 @@ struct RecordedRun;
 
 class Predictor final : public dds::Service {
  public:
-  // Throws ConfigError for a layout that does not fit --predictors.
-  Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout);
+  // Throws ConfigError for a layout that does not fit --predictors. With
+  // `joins`, an instance that joins the running set (docs/distribution.md,
+  // "Joining and leaving").
+  Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout,
+            bool joins = false);
 
   // The learner, once the world spec is known (null before).
   const Learner* learner() const { return shard_ ? &shard_->learner() : nullptr; }
 
  protected:
   void Poll() override;
+  // SIGUSR1: an instance of several leaves the set, handing its regions over.
+  void OnUserSignal() override { leave_.store(true); }
   // What the run waits for from a peer now (docs/architecture.md, "No silent hang").
   std::optional<dds::Awaited> Awaiting() const override;
   bool Prepared() const override { return shard_ != nullptr; }
@@ -43,6 +50,10 @@ class Predictor final : public dds::Service {
   void TakeSpec();
   void TakeTransitions();
   void TakePeers();
+  // The membership protocol's samples, both ways; the hand-overs of an
+  // instance that leaves, and its end.
+  void Membership();
+  void Depart();
   // --recover-from: relearns the run so far from the recording (checking
   // each error against the recorded one) and keeps the outputs of its last
   // kRepublish recorded steps, and of any later one, to publish once ready;
@@ -68,12 +79,14 @@ class Predictor final : public dds::Service {
   // Recover(), sharded: every split (with its owners), hand-over and
   // outcome that the recording holds, as the peers' messages would come.
   void FeedRecordedPeers(const RecordedRun& run);
-  bool sharded() const { return layout_.count > 1; }
+  bool sharded() const { return layout_.count > 1 || joins_; }
   // Logs what the learner keeps at each multiple of kReportEvery steps
   // learnt, and once the run's last step is learnt.
   void Report();
 
   ShardLayout layout_;
+  bool joins_;
+  std::atomic<bool> leave_{false};
   dds::Topic<iac_msgs_WorldSpec> spec_topic_;
   dds::Reader<iac_msgs_WorldSpec> spec_reader_;
   dds::Topic<iac_msgs_Transition> transition_topic_;
@@ -90,6 +103,10 @@ class Predictor final : public dds::Service {
   std::optional<dds::Reader<iac_msgs_PredictionError>> peer_errors_;
   std::optional<dds::Reader<iac_msgs_RegionSplit>> peer_splits_;
   std::optional<dds::Reader<iac_msgs_RegionHandover>> peer_handovers_;
+  dds::Topic<iac_msgs_PredictorMembership> membership_topic_;
+  std::optional<dds::Reader<iac_msgs_PredictorMembership>> membership_reader_;
+  std::optional<dds::Writer<iac_msgs_PredictorMembership>> membership_writer_;
+  std::unique_ptr<MembershipAgent> membership_;
 
   std::optional<WorldSpec> spec_;
   std::unique_ptr<Shard> shard_;

@@ -53,7 +53,8 @@ namespace {
 // True for the topics the predictor writes.
 bool Predictors(dds::TopicId id) {
   return id == dds::TopicId::kPredictionError || id == dds::TopicId::kRegionStats ||
-         id == dds::TopicId::kRegionSplit || id == dds::TopicId::kRegionHandover;
+         id == dds::TopicId::kRegionSplit || id == dds::TopicId::kRegionHandover ||
+         id == dds::TopicId::kPredictorMembership;
 }
 
 SeqRule SeqRuleOf(dds::TopicId id) {

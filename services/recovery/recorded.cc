@@ -79,6 +79,11 @@ RecordedRun ReadRecordedRun(const std::filesystem::path& path, const std::string
               Keep(run.split_owners, m.step,
                    std::make_pair(dds::LeftOwners(m), dds::RightOwners(m)), "split", m.step, path);
             });
+      } else if (topic == "iac/predictor_membership") {
+        ours = OfRun<iac_msgs_PredictorMembership>(
+            &iac_msgs_PredictorMembership_desc, v, run_id, [&](const auto&) {
+              run.membership.emplace_back(v.message.data.begin(), v.message.data.end());
+            });
       } else if (topic == "iac/region_handover") {
         ours = OfRun<iac_msgs_RegionHandover>(
             &iac_msgs_RegionHandover_desc, v, run_id, [&](const auto&) {
@@ -110,7 +115,8 @@ RecordedRun ReadSettledRun(const std::filesystem::path& path, const std::string&
     RecordedRun now = ReadRecordedRun(path, run_id);
     const auto size = [](const RecordedRun& r) {
       return std::make_tuple(r.transitions.size(), r.errors.size(), r.commands.size(),
-                             r.splits.size(), r.progress.size(), r.handovers.size());
+                             r.splits.size(), r.progress.size(), r.handovers.size(),
+                             r.membership.size());
     };
     if (size(now) == size(last)) return now;
     if (std::chrono::steady_clock::now() >= end) {

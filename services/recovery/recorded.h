@@ -45,6 +45,8 @@ struct RecordedRun {
   // The run's RegionHandover samples as recorded (CDR), in log order,
   // replicas' copies included: decoding one needs the world spec.
   std::vector<std::vector<std::uint8_t>> handovers;
+  // The run's PredictorMembership samples as recorded (CDR), in log order.
+  std::vector<std::vector<std::uint8_t>> membership;
   // LearningProgress values, by (step, region).
   std::map<std::pair<std::uint64_t, RegionId>, double> progress;
   std::uint64_t messages = 0;  // of the run, read

@@ -1,5 +1,5 @@
 // Fuzz target: every sample type of idl/iac.idl as it arrives from the wire
-// (docs/topics.md). The first input byte picks the type (modulo the nine
+// (docs/topics.md). The first input byte picks the type (modulo the
 // stack topics, in TopicTable() order); the rest is the serialized sample,
 // encapsulation header and CDR, as DDS carries it and the recorder stores
 // it. The bytes are decoded with the project's raw path (DecodedSample,
@@ -77,6 +77,9 @@ void Validate(TopicId id, const void* sample, const WorldSpec& spec) {
         dds::RightOwners(m);
       });
     }
+    case TopicId::kPredictorMembership:
+      return Refusable(
+          [&] { dds::ToMembership(*static_cast<const iac_msgs_PredictorMembership*>(sample)); });
     case TopicId::kRegionHandover:
       return Refusable(
           [&] { dds::ToHandover(*static_cast<const iac_msgs_RegionHandover*>(sample), spec); });
