@@ -29,9 +29,10 @@ target_link_libraries(iac_ddsperf_msgs PUBLIC CycloneDDS::ddsc)
 target_sources(iac_svc_recorder PRIVATE recorder/space_reserve.cc)
 target_link_libraries(iac_svc_recorder PUBLIC iac_dds_raw iac_mcap iac_ddsperf_msgs)
 
-# iac-tool (docs/tools.md): info, doctor, cat, echo, top, replay, export, status.
+# iac-tool (docs/tools.md): info, doctor, cat, echo, top, replay, export, status, list, hz,
+# filter, merge.
 add_library(iac_tools tools/tools.cc tools/top.cc tools/runner_layout.cc tools/status.cc
-            tools/doctor.cc)
+            tools/doctor.cc tools/edit.cc tools/live.cc)
 target_link_libraries(iac_tools PUBLIC iac_service iac_dds_raw iac_mcap iac_runner PRIVATE iac_warnings)
 add_executable(iac-tool tools/main.cc)
 target_link_libraries(iac-tool PRIVATE iac_tools iac_warnings)

@@ -101,8 +101,17 @@ set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)
 # The command-line contract of every program and script (docs/cli.md).
 add_test(NAME cli_contract COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/cli_contract.sh ${PROJECT_BINARY_DIR})
 set_tests_properties(cli_contract PROPERTIES TIMEOUT 300)
+# iac-tool list and hz on a live stack, filter and merge of its recording,
+# read back by doctor, export and @mcap/core (docs/tools.md). SKIP (77) only
+# when node or npm is missing.
+add_test(NAME tool_live_edit
+         COMMAND bash ${PROJECT_SOURCE_DIR}/tests/cli/tool_live_edit_test.sh ${PROJECT_BINARY_DIR}
+                 ${PROJECT_BINARY_DIR}/npm ${CMAKE_CURRENT_BINARY_DIR}/tool_live_edit)
+set_tests_properties(tool_live_edit PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
 iac_test(tools_test SOURCES unit/tools_test.cc LIBS iac_tools)
 # The recordings' omgidl schema: the DHEADER members for Foxglove (docs/mcap.md).
 iac_test(recording_idl_test SOURCES unit/recording_idl_test.cc LIBS iac_dds_raw)
 # iac-tool doctor on hand-made healthy, cut, corrupt and empty recordings.
 iac_test(doctor_test SOURCES unit/doctor_test.cc LIBS iac_tools)
+# iac-tool filter and merge on hand-made recordings; hz's rate statistics and list's listing.
+iac_test(edit_test SOURCES unit/edit_test.cc LIBS iac_tools)

@@ -1,6 +1,7 @@
 # The one C++ layer over the Cyclone DDS C API (entities, QoS profiles,
 # topics, conversions to the core's types, JSON of samples) ...
-add_library(iac_dds dds.cc topics.cc status.cc convert.cc json.cc watch.cc shard_wire.cc pins.cc)
+add_library(iac_dds dds.cc topics.cc status.cc convert.cc json.cc watch.cc shard_wire.cc pins.cc
+            discovery.cc)
 target_link_libraries(iac_dds PUBLIC iac_msgs iac_core spdlog::spdlog nlohmann_json::nlohmann_json
                       PRIVATE iac_warnings)
 

@@ -8,6 +8,8 @@
 
 #include "common/cli/cli.h"
 #include "services/tools/doctor.h"
+#include "services/tools/edit.h"
+#include "services/tools/live.h"
 #include "services/tools/status.h"
 #include "services/tools/tools.h"
 
@@ -147,6 +149,61 @@ Command AddExport(CLI::App& app) {
           }};
 }
 
+Command AddList(CLI::App& app) {
+  auto o = std::make_shared<ListOptions>();
+  auto* c = app.add_subcommand(
+      "list", "the live topics of the domain, their types, writers and readers (exit 1: none)");
+  AddLiveOptions(c, o->live);
+  c->add_option("--window", o->window, "seconds of discovery first")->capture_default_str();
+  c->add_flag("--json", o->json, "as JSON");
+  return {c, [o] { return List(*o, std::cout); }};
+}
+
+Command AddHz(CLI::App& app) {
+  auto o = std::make_shared<HzOptions>();
+  auto* c = app.add_subcommand(
+      "hz", "the rate of a live topic, one report per window (exit 1: no writer, no sample)");
+  c->add_option("TOPIC", o->topic, "e.g. iac/transition")->required();
+  AddLiveOptions(c, o->live);
+  c->add_option("--window", o->window, "seconds of samples per report")->capture_default_str();
+  c->add_option("--count", o->count, "reports, then exit (at least 1)")->capture_default_str();
+  c->add_option("--wait", o->wait, "seconds to wait for a writer")->capture_default_str();
+  c->add_flag("--json", o->json, "reports as JSON lines");
+  return {c, [o] { return Hz(*o, std::cout); }};
+}
+
+Command AddFilterCommand(CLI::App& app) {
+  struct Args {
+    std::string in, out;
+    FilterOptions o;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand(
+      "filter", "chosen topics and a step or time range of a recording into a new one");
+  c->add_option("IN", a->in, "MCAP file")->required();
+  c->add_option("-o,--out", a->out, "the new MCAP file")->required();
+  AddFilter(c, a->o.topics);
+  c->add_option("--start-step", a->o.start_step, "first step kept");
+  c->add_option("--end-step", a->o.end_step, "last step kept");
+  c->add_option("--start-time", a->o.start_time, "first log time kept (ns since the epoch)");
+  c->add_option("--end-time", a->o.end_time, "log times kept are before this (ns)");
+  c->add_flag("--with-world-spec", a->o.with_world_spec,
+              "keep the iac/world_spec samples whatever the step range");
+  return {c, [a] { return FilterRecording(a->in, a->out, a->o, std::cout); }};
+}
+
+Command AddMerge(CLI::App& app) {
+  struct Args {
+    std::vector<std::string> in;
+    std::string out;
+  };
+  auto a = std::make_shared<Args>();
+  auto* c = app.add_subcommand("merge", "several recordings into one, by log time");
+  c->add_option("INPUTS", a->in, "MCAP files")->required();
+  c->add_option("-o,--out", a->out, "the new MCAP file")->required();
+  return {c, [a] { return MergeRecordings(a->in, a->out, std::cout); }};
+}
+
 // Runs the chosen subcommand; a failure it throws exits 1.
 int Run(const std::vector<Command>& commands) {
   try {
@@ -170,9 +227,10 @@ Command AddStatus(CLI::App& app) {
 int main(int argc, char** argv) {
   CLI::App app{"iac-tool: look into MCAP recordings and the running stack (docs/tools.md)"};
   app.require_subcommand(1);
-  const std::vector<Command> commands = {AddInfo(app),   AddDoctor(app), AddCat(app),
-                                         AddEcho(app),   AddTop(app),    AddReplay(app),
-                                         AddExport(app), AddStatus(app)};
+  const std::vector<Command> commands = {AddInfo(app),   AddDoctor(app),        AddCat(app),
+                                         AddEcho(app),   AddTop(app),           AddReplay(app),
+                                         AddExport(app), AddStatus(app),        AddList(app),
+                                         AddHz(app),     AddFilterCommand(app), AddMerge(app)};
   if (const auto code = iac::cli::Parse(app, argc, argv)) return *code;
   return Run(commands);
 }

@@ -76,17 +76,18 @@ tool=$BIN/iac-tool
 help iac-tool "$tool"
 bad_flag iac-tool iac-tool "$tool"
 check 2 "iac-tool (no subcommand)" "$tool" && stderr_has iac-tool '^iac-tool: error: '
-for sub in info doctor cat echo top replay export; do
+for sub in info doctor cat echo top replay export list hz filter merge; do
   help "iac-tool $sub" "$tool" "$sub"
   bad_flag iac-tool "iac-tool $sub" "$tool" "$sub"
 done
-for args in "info" "doctor" "cat" "replay" "export --out $work/x" "export --runner-layout $work/x"; do
+for args in "info" "doctor" "cat" "replay" "export --out $work/x" "export --runner-layout $work/x" \
+  "filter -o $work/y.mcap" "merge -o $work/y.mcap"; do
   read -ra a <<<"$args"
   check 2 "iac-tool $args MISSING" "$tool" "${a[@]}" "$work/none.mcap" &&
     stderr_has "iac-tool $args" "^iac-tool: error: .*none.mcap"
 done
 check 2 "iac-tool export FILE (neither --out nor --runner-layout)" "$tool" export "$work/none.mcap"
-for sub in echo top replay; do
+for sub in echo top replay list hz; do
   check 0 "IAC_DOMAIN=77 iac-tool $sub --help" env IAC_DOMAIN=77 "$tool" "$sub" --help &&
     stdout_has "iac-tool $sub" '--domain [A-Z]+=77 '
 done
