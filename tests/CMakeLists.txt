@@ -97,6 +97,12 @@ add_test(NAME experiment_smoke
                  $<TARGET_FILE:iac-experiment> ${PROJECT_SOURCE_DIR}/services/experiments/figures.py
                  $<TARGET_FILE:iac-run>)
 set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)
+# figures.py: Fig. 5's split tree drawn as a tree, --out honoured for a recording. SKIP (77)
+# without matplotlib.
+add_test(NAME figures_test
+         COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/tests/experiments/figures_test.py
+                 ${PROJECT_SOURCE_DIR}/services/experiments/figures.py)
+set_tests_properties(figures_test PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 60)
 
 # The command-line contract of every program and script (docs/cli.md).
 add_test(NAME cli_contract COMMAND ${PROJECT_SOURCE_DIR}/tests/cli/cli_contract.sh ${PROJECT_BINARY_DIR})

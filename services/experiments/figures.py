@@ -17,8 +17,10 @@ batches (policy,seed,step,mse) and peaks.csv (docs/experiments.md).
   figures.py all RECORDING.mcap      every figure the recorded run supports (the
                                      recording is exported with iac-tool first)
 Any RUN_DIR may be a recording (*.mcap): it is turned into the runner layout by
-`iac-tool export FILE --runner-layout DIR` (iac-tool from PATH or build/).
-Options: --out DIR (default: <input>/figures), --until STEP (fig4, fig5, fig8).
+`iac-tool export FILE --runner-layout DIR` (iac-tool from PATH or build/), DIR being
+OUT/<name>-runner-layout with --out, else <name>-runner-layout next to the recording.
+Options: --out DIR (default: <input>/figures; with --out nothing is written outside DIR),
+--until STEP (fig4, fig5, fig8).
 Exit status (docs/cli.md): 0 drawn, 1 iac-tool or matplotlib failed or missing,
 2 a bad command line or an input that lacks what the figure needs.
 
@@ -140,6 +142,7 @@ def fig5(run_dir, out_dir, until=None):
     lists = {0: []}
     curves = {0: ([], [])}
     children = []
+    applied = []  # (step, parent, left, right) of each split drawn
     for i in range(n):
         r = int(t["region"][i])
         lst = lists.setdefault(r, [])
@@ -159,6 +162,7 @@ def fig5(run_dir, out_dir, until=None):
                 lists[c] = list(lists.get(p, []))
                 curves[c] = ([t["step"][i]], [curves[p][1][-1]])
                 children.append((t["step"][i], curves[p][1][-1]))
+            applied.append((t["step"][i], p, left, right))
     u = float(config_of(run_dir).get("toy_room", {}).get("unlearnable_share", 1 / 3))
     border = (1 + u) / 2
 
@@ -172,7 +176,9 @@ def fig5(run_dir, out_dir, until=None):
             return ZONE_COLOURS[2]
         return "grey"
 
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, (ax, tree_ax) = plt.subplots(2, 1, figsize=(8, 7), sharex=True,
+                                      gridspec_kw={"height_ratios": [3, 2]})
+    draw_split_tree(tree_ax, split_tree(applied, t["step"][n - 1] if n else 0), colour)
     for r, (xs, ys) in curves.items():
         if xs:
             ax.step(xs, np.maximum(ys, 1e-6), where="post", color=colour(r), lw=0.8)
@@ -180,10 +186,56 @@ def fig5(run_dir, out_dir, until=None):
         cx, cy = zip(*children)
         ax.plot(cx, np.maximum(cy, 1e-6), "k.", ms=3, label="split")
     ax.set_yscale("log")
-    ax.set_xlabel("time steps")
     ax.set_ylabel(r"$\langle e_n(t) \rangle$ (mean of the last %d errors)" % (theta + 1))
     ax.set_title("Fig. 5: error of every region, split tree (red f1, blue f2, green f3, grey mixed)")
+    tree_ax.set_xlabel("time steps")
     save(fig, out_dir, "fig5_region_errors")
+
+
+def split_tree(applied, end):
+    """The region tree of the splits `applied` ((step, parent, left, right), in step order), laid
+    out as a dendrogram on the time axis: {region: (born, died, y)} (a leaf dies at `end`, a
+    parent at its split) and the edges [(parent, child, step)]. Leaves take y = 0, 1, ... from
+    the left child down; a parent sits midway between its children."""
+    kids = {p: (left, right, step) for step, p, left, right in applied}
+    born = {0: 0.0}
+    for step, p, left, right in applied:
+        born[left] = born[right] = float(step)
+    nodes, next_leaf = {}, [0.0]
+
+    def place(r):
+        if r not in kids:
+            y = next_leaf[0]
+            next_leaf[0] += 1
+            nodes[r] = (born.get(r, 0.0), float(end), y)
+            return y
+        left, right, step = kids[r]
+        y = (place(left) + place(right)) / 2
+        nodes[r] = (born.get(r, 0.0), float(step), y)
+        return y
+
+    # The roots: region 0, or in a partial trace (a recording's step range) the parents whose
+    # own making it did not see.
+    made = {c for _, _, left, right in applied for c in (left, right)}
+    for r in [p for _, p, _, _ in applied if p not in made] or [0]:
+        if r not in nodes:
+            place(r)
+    edges = [(p, c, step) for step, p, left, right in applied for c in (left, right)]
+    return nodes, edges
+
+
+def draw_split_tree(ax, tree, colour):
+    """Draws the tree of split_tree(): each region a horizontal line over its life, each split a
+    line from the parent down to each child (SVG ids split-tree-region-R, split-tree-edge-P-C)."""
+    nodes, edges = tree
+    for r, (x0, x1, y) in nodes.items():
+        ax.plot([x0, x1], [y, y], color=colour(r), lw=1.2, gid=f"split-tree-region-{r}")
+    for p, c, step in edges:
+        ax.plot([step, step], [nodes[p][2], nodes[c][2]], color="k", lw=0.6,
+                gid=f"split-tree-edge-{p}-{c}")
+    ax.set_yticks([])
+    ax.invert_yaxis()
+    ax.set_ylabel("split tree\n(regions)")
 
 
 def fig6(sources, out_dir):
@@ -266,8 +318,10 @@ def fig8(run_dir, out_dir, until=None):
     save(fig, out_dir, "fig8_playground")
 
 
-def from_recording(path):
-    """A recording's runner layout, exported next to it; a folder is returned as it is."""
+def from_recording(path, out=None):
+    """A recording's runner layout, exported by iac-tool into OUT/<name>-runner-layout when --out is
+    given (nothing is written outside it), else next to the recording; a folder is returned as it
+    is."""
     if not path.endswith(".mcap"):
         return path
     if not os.path.isfile(path):
@@ -277,7 +331,9 @@ def from_recording(path):
     if not os.path.exists(tool):
         failure("drawing from a recording needs iac-tool (build it, or put it on PATH)")
     layout = path[: -len(".mcap")] + "-runner-layout"
-    r = subprocess.run([tool, "export", path, "--runner-layout", layout])
+    if out is not None:
+        layout = os.path.join(out, os.path.basename(layout))
+    r = subprocess.run([tool, "export", path, "--runner-layout", layout], stdout=subprocess.DEVNULL)
     if r.returncode != 0:
         failure(f"iac-tool export {path} failed (exit {r.returncode})")
     return layout
@@ -293,7 +349,7 @@ def main():
     if MISSING is not None:
         failure(f"{MISSING}: install python3-matplotlib and python3-numpy (Debian) "
                 "and run with /usr/bin/python3")
-    a.inputs = [(i.split("=", 1)[0] + "=" if "=" in i else "") + from_recording(i.split("=", 1)[-1])
+    a.inputs = [(i.split("=", 1)[0] + "=" if "=" in i else "") + from_recording(i.split("=", 1)[-1], a.out)
                 for i in a.inputs]
     first = a.inputs[0].split("=", 1)[-1]
     out = a.out or os.path.join(first if os.path.isdir(first) else os.path.dirname(first), "figures")

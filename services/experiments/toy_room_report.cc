@@ -3,10 +3,22 @@
 #include <cstdio>
 #include <map>
 #include <sstream>
+#include <vector>
 
 #include "services/experiments/format.h"
 
 namespace iac::experiments {
+
+std::vector<std::uint64_t> MseTableTimes(std::uint64_t steps) {
+  static constexpr std::uint64_t kTimes[] = {1000, 3000, 5000, 10000};
+  std::vector<std::uint64_t> times;
+  for (std::uint64_t t : kTimes) {
+    if (t < steps) times.push_back(t);
+  }
+  times.push_back(steps);
+  return times;
+}
+
 namespace {
 
 using Json = nlohmann::ordered_json;
@@ -119,12 +131,16 @@ void LevelTable(std::ostream& md, const Sums& sums, const ToyRules& rules) {
 }
 
 void MseTable(std::ostream& md, const Sums& sums, std::uint64_t steps, std::uint64_t period) {
-  md << "\nMean f2 MSE at a few times:\n\n| policy | t=1000 | t=3000 | t=5000 | t=10000 | t="
-     << steps << " |\n|---|---|---|---|---|---|\n";
+  const std::vector<std::uint64_t> times = MseTableTimes(steps);
+  md << "\nMean f2 MSE at a few times:\n\n| policy |";
+  for (std::uint64_t t : times) md << " t=" << t << " |";
+  md << "\n|---|";
+  for (std::size_t i = 0; i < times.size(); ++i) md << "---|";
+  md << "\n";
   for (const auto& [name, s] : sums) {
-    md << "| " << name << " | " << F(MseAt(s, 1000, period), 3) << " | "
-       << F(MseAt(s, 3000, period), 3) << " | " << F(MseAt(s, 5000, period), 3) << " | "
-       << F(MseAt(s, 10000, period), 3) << " | " << F(MseAt(s, steps, period), 3) << " |\n";
+    md << "| " << name << " |";
+    for (std::uint64_t t : times) md << " " << F(MseAt(s, t, period), 3) << " |";
+    md << "\n";
   }
 }
 

@@ -21,6 +21,11 @@ nlohmann::ordered_json ToyJson(const ToySummary& s, const ToyRules& rules);
 // The mean zone shares of every `every`-th 1000-step window, "a/b/c a/b/c ...".
 std::string ZoneSharesText(const ToySummary& s, std::size_t every = 2);
 
+// The times of results.md's table of the mean f2 MSE: 1000, 3000, 5000 and
+// 10000 where they come before the run's last step `steps`, then `steps`
+// (each once: a 3000-step --quick batch gives 1000 and 3000).
+std::vector<std::uint64_t> MseTableTimes(std::uint64_t steps);
+
 // Writes the report's files into `out`; `sums` are the summaries of
 // d.batches, in the same order. Returns the text of results.md.
 std::string WriteToyRoomReport(const ToyRoomData& d, const std::vector<ToySummary>& sums,

@@ -181,11 +181,22 @@ TEST(ToyRoomReportTest, PerRunFilesFromHandMadeData) {
   const std::string zones = ReadFile(dir / "zone_shares.csv");
   EXPECT_NE(zones.find("IAC,1,500,0.0000,1.0000,0.0000\n"), std::string::npos);
   EXPECT_NE(zones.find("IAC,2,750,1.0000,0.0000,0.0000\n"), std::string::npos);
+  // The MSE table lists each time once: t = 1000 is also the last step here.
+  EXPECT_NE(md.find("| policy | t=1000 |\n|---|---|\n| IAC |"), std::string::npos) << md;
   const auto j = nlohmann::json::parse(ReadFile(dir / "results.json"));
   EXPECT_EQ(j["runs"], 2);
   EXPECT_EQ(j["policies"]["IAC"]["wall_seconds"], 3.0);
   EXPECT_EQ(j["policies"]["IAC"]["shift_share"], 0.5);
   std::filesystem::remove_all(dir);
+}
+
+TEST(ToyRoomReportTest, TheMseTableListsEachTimeOnce) {
+  // Tests the times of results.md's MSE table: a --quick batch of 3000
+  // steps lists t = 3000 once; those after the last step are left out.
+  EXPECT_EQ(MseTableTimes(3000), (std::vector<std::uint64_t>{1000, 3000}));
+  EXPECT_EQ(MseTableTimes(15000), (std::vector<std::uint64_t>{1000, 3000, 5000, 10000, 15000}));
+  EXPECT_EQ(MseTableTimes(10000), (std::vector<std::uint64_t>{1000, 3000, 5000, 10000}));
+  EXPECT_EQ(MseTableTimes(500), (std::vector<std::uint64_t>{500}));
 }
 
 TEST(AnalyseTest, HandWrittenTraces) {

@@ -108,7 +108,7 @@ int Filtered(const fs::path& in, const std::string& out, const FilterOptions& o)
   return FilterRecording(in.string(), Path(out).string(), o, report);
 }
 
-TEST(Filter, AStepRangeKeepsExactlyItsStepsWithTheirTimesAndSequences) {
+TEST(ToolFilter, AStepRangeKeepsExactlyItsStepsWithTheirTimesAndSequences) {
   const fs::path in = Make("filter_in.mcap", TenSteps());
   FilterOptions o;
   o.start_step = 3;
@@ -130,7 +130,7 @@ TEST(Filter, AStepRangeKeepsExactlyItsStepsWithTheirTimesAndSequences) {
   EXPECT_EQ(r.ReadMetadata()[0].metadata.at("run_id"), "r");
 }
 
-TEST(Filter, ATimeRangeIsHalfOpenAndTopicsAreGlobs) {
+TEST(ToolFilter, ATimeRangeIsHalfOpenAndTopicsAreGlobs) {
   const fs::path in = Make("filter_in2.mcap", TenSteps());
   FilterOptions o;
   o.start_time = 125;  // [125, 180): other/bytes at 125, steps 3..7, other/bytes at 175
@@ -149,7 +149,7 @@ TEST(Filter, ATimeRangeIsHalfOpenAndTopicsAreGlobs) {
   EXPECT_EQ(mcap::McapReader::Open(Path("filter_other.mcap")).channels().size(), 1u);
 }
 
-TEST(Filter, BadRangesUnknownTopicsAndTheInputAsOutputAreUsageErrors) {
+TEST(ToolFilter, BadRangesUnknownTopicsAndTheInputAsOutputAreUsageErrors) {
   const fs::path in = Make("filter_in3.mcap", TenSteps());
   FilterOptions o;
   o.start_step = 5;
@@ -167,7 +167,7 @@ TEST(Filter, BadRangesUnknownTopicsAndTheInputAsOutputAreUsageErrors) {
   EXPECT_EQ(FilterRecording(in.string(), Path("no-dir/x.mcap").string(), {}, report), 1);
 }
 
-TEST(Merge, OrdersByLogTimeTiesToTheEarlierInputAndIdenticalChannelsBecomeOne) {
+TEST(ToolMerge, OrdersByLogTimeTiesToTheEarlierInputAndIdenticalChannelsBecomeOne) {
   const fs::path a = Make("merge_a.mcap", {{"iac/transition", 0, 100}, {"iac/transition", 2, 120}});
   const fs::path b = Make("merge_b.mcap", {{"iac/transition", 1, 110}, {"iac/transition", 3, 120}});
   std::ostringstream report;
@@ -183,7 +183,7 @@ TEST(Merge, OrdersByLogTimeTiesToTheEarlierInputAndIdenticalChannelsBecomeOne) {
   EXPECT_EQ(r.ReadMetadata().size(), 1u);
 }
 
-TEST(Merge, ADifferentSchemaIsRefusedAndDifferentQosKeptApart) {
+TEST(ToolMerge, ADifferentSchemaIsRefusedAndDifferentQosKeptApart) {
   const fs::path a = Make("merge_c.mcap", {{"iac/transition", 0, 100}});
   const fs::path b = Make("merge_d.mcap", {{"iac/transition", 1, 110}}, "y");
   std::ostringstream report;
@@ -200,7 +200,7 @@ TEST(Merge, ADifferentSchemaIsRefusedAndDifferentQosKeptApart) {
       2);
 }
 
-TEST(Rate, HandWorkedPeriods) {
+TEST(ToolHzRate, HandWorkedPeriods) {
   // Periods 1 s and 2 s: mean 1.5 s, std 0.5 s, 1/1.5 Hz; any order in.
   const RateStats r = Rate({3'000'000'000, 0, 1'000'000'000});
   EXPECT_EQ(r.samples, 3u);
@@ -217,7 +217,7 @@ TEST(Rate, HandWorkedPeriods) {
   EXPECT_EQ(Rate({}).samples, 0u);
 }
 
-TEST(List, GroupsEndpointsByTopicWithTheirTags) {
+TEST(ToolList, GroupsEndpointsByTopicWithTheirTags) {
   const std::string p1 = "0110aaaa0000000000000001000001c1",
                     p2 = "0110bbbb0000000000000002000001c1";
   const std::vector<dds::Endpoint> writers = {
