@@ -8,6 +8,10 @@
 
 namespace iac::experiments {
 
+std::vector<std::uint64_t> StudyMseTimes(std::uint64_t toy_steps) {
+  return TimesUpTo({2000, 5000}, toy_steps);
+}
+
 StudyReport::StudyReport(const StudyPlan& plan) : plan_(plan) {
   results_["command"] = "iac-experiment study";
   results_["toy_runs"] = plan.toy_runs;
@@ -15,10 +19,14 @@ StudyReport::StudyReport(const StudyPlan& plan) : plan_(plan) {
   results_["playground_runs"] = plan.playground_runs;
   results_["playground_steps"] = plan.playground_steps;
   toy_md_ << "| group | setting | f3 → f2, f1 avoided | sustained | f1/f2/f3 after 500 | f1/f2/f3 "
-             "per 2000 steps | f2 MSE t=2000: setting / RANDOM | t=5000 | t="
-          << plan.toy_steps
-          << " | steps to MSE ≤ 0.005 (runs reaching it): setting / RANDOM "
-             "|\n|---|---|---|---|---|---|---|---|---|---|\n";
+             "per 2000 steps |";
+  const std::vector<std::uint64_t> times = StudyMseTimes(plan.toy_steps);
+  for (std::size_t i = 0; i < times.size(); ++i) {
+    toy_md_ << (i ? " t=" : " f2 MSE t=") << times[i] << (i ? " |" : ": setting / RANDOM |");
+  }
+  toy_md_ << " steps to MSE ≤ 0.005 (runs reaching it): setting / RANDOM |\n|";
+  for (std::size_t i = 0; i < 7 + times.size(); ++i) toy_md_ << "---|";
+  toy_md_ << "\n";
   play_md_ << "| group | setting | peaks | (2) | (3) | (4) | (5) | (6) | (7) | (8) | (9) | "
               "structure | regions | max bite / gaze bitable / bite success / bash success |\n"
               "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
@@ -51,8 +59,9 @@ void StudyReport::AddToyRow(const Setting& st, const ToyOutcome& t) {
   };
   toy_md_ << "| " << st.group << " | " << st.name << " | " << Pct(s.shift) << " | "
           << Pct(s.sustained) << " | " << Shares3(s.f1, s.f2, s.f3) << " | " << ZoneSharesText(s, 2)
-          << " | " << mse(2000) << " | " << mse(5000) << " | " << mse(plan_.toy_steps) << " | "
-          << F(Mean(s.level_t[l01]), 4) << " (" << s.level_t[l01].size() << ") / "
+          << " |";
+  for (std::uint64_t step : StudyMseTimes(plan_.toy_steps)) toy_md_ << " " << mse(step) << " |";
+  toy_md_ << " " << F(Mean(s.level_t[l01]), 4) << " (" << s.level_t[l01].size() << ") / "
           << F(Mean(r.level_t[l01]), 4) << " (" << r.level_t[l01].size() << ") |\n";
 }
 

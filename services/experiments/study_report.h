@@ -6,10 +6,16 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "services/experiments/study.h"
 
 namespace iac::experiments {
+
+// The times of study.md's f2 MSE columns: 2000 and 5000 where they come
+// before the toy-room runs' last step, then that step (each once: a --quick
+// study of 2000 steps has one column, t = 2000).
+std::vector<std::uint64_t> StudyMseTimes(std::uint64_t toy_steps);
 
 class StudyReport {
  public:

@@ -116,6 +116,15 @@ double MseAt(const ToySummary& s, std::uint64_t step, std::uint64_t period) {
   return i < s.mean_curve.size() ? s.mean_curve[i] : NAN;
 }
 
+std::vector<std::uint64_t> TimesUpTo(const std::vector<std::uint64_t>& fixed, std::uint64_t steps) {
+  std::vector<std::uint64_t> times;
+  for (std::uint64_t t : fixed) {
+    if (t < steps) times.push_back(t);
+  }
+  times.push_back(steps);
+  return times;
+}
+
 PlaySummary SummarisePlay(const std::string& name, const std::vector<RunRecord>& recs) {
   PlaySummary s;
   s.name = name;

@@ -49,6 +49,10 @@ ToySummary SummariseToy(const std::string& name, const std::vector<RunRecord>& r
 // past the last evaluation.
 double MseAt(const ToySummary& s, std::uint64_t step, std::uint64_t period);
 
+// The times of a table of MSEs: each of `fixed` (ascending) that comes
+// before the run's last step `steps`, then `steps`; each time once.
+std::vector<std::uint64_t> TimesUpTo(const std::vector<std::uint64_t>& fixed, std::uint64_t steps);
+
 // The playground measures of a batch (Table 1 per run and over the runs).
 struct PlaySummary {
   std::string name;

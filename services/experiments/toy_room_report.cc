@@ -10,13 +10,7 @@
 namespace iac::experiments {
 
 std::vector<std::uint64_t> MseTableTimes(std::uint64_t steps) {
-  static constexpr std::uint64_t kTimes[] = {1000, 3000, 5000, 10000};
-  std::vector<std::uint64_t> times;
-  for (std::uint64_t t : kTimes) {
-    if (t < steps) times.push_back(t);
-  }
-  times.push_back(steps);
-  return times;
+  return TimesUpTo({1000, 3000, 5000, 10000}, steps);
 }
 
 namespace {

@@ -16,6 +16,7 @@
 
 #include "services/experiments/format.h"
 #include "services/experiments/study.h"
+#include "services/experiments/study_report.h"
 #include "services/experiments/summary.h"
 #include "services/experiments/toy_room_report.h"
 
@@ -197,6 +198,30 @@ TEST(ToyRoomReportTest, TheMseTableListsEachTimeOnce) {
   EXPECT_EQ(MseTableTimes(15000), (std::vector<std::uint64_t>{1000, 3000, 5000, 10000, 15000}));
   EXPECT_EQ(MseTableTimes(10000), (std::vector<std::uint64_t>{1000, 3000, 5000, 10000}));
   EXPECT_EQ(MseTableTimes(500), (std::vector<std::uint64_t>{500}));
+}
+
+TEST(StudyReportTest, TheMseColumnsListEachTimeOnce) {
+  // Tests study.md's toy-room table for a --quick study (2000 steps): one
+  // MSE column, t = 2000, in the header and in the row; a 10000-step study
+  // has t = 2000, 5000, 10000.
+  EXPECT_EQ(StudyMseTimes(2000), (std::vector<std::uint64_t>{2000}));
+  EXPECT_EQ(StudyMseTimes(10000), (std::vector<std::uint64_t>{2000, 5000, 10000}));
+  StudyPlan plan;
+  plan.toy_runs = 2;
+  plan.toy_steps = 2000;
+  const ToySummary s = SummariseToy("IAC", HandMadeToyRuns(), plan.rules, 1.0 / 3, 100);
+  StudyReport report(plan);
+  report.Add({.group = "epsilon", .name = "eps=0.6", .sets = {}},
+             {.toy = ToyOutcome{s, s}, .playground = std::nullopt});
+  const auto dir = FreshDir("iac_study_report_test");
+  const std::string md = report.WriteFinal(dir, 1.0);
+  EXPECT_NE(md.find("per 2000 steps | f2 MSE t=2000: setting / RANDOM | steps to MSE"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("t=5000"), std::string::npos) << md;
+  // Both have the table's 8 columns: the header's separator and the row.
+  EXPECT_NE(md.find("\n|---|---|---|---|---|---|---|---|\n| epsilon |"), std::string::npos) << md;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(AnalyseTest, HandWrittenTraces) {
