@@ -60,6 +60,7 @@ class Output {
   explicit Output(const std::string& path) {
     mcap::WriterOptions wo;
     wo.library = "iac-tool";
+    wo.flush_period = {};  // chunks close when full: the same input gives the same file
     w_ = mcap::McapWriter::Create(path, wo);
   }
 

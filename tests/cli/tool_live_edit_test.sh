@@ -23,7 +23,11 @@ HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
 TOOL=$BUILD/services/iac-tool
 export CYCLONEDDS_URI=file://$ROOT/deploy/cyclonedds-loopback.xml IAC_BUILD_DIR=$BUILD
-STEPS=${STEPS:-15000}
+# Fewer steps in a sanitizer build (Debug, ASan: every tool ten times slower);
+# its stack is slower too, so the run still outlasts list and hz.
+STEPS=15000
+grep -q '^IAC_SANITIZE:STRING=.' "$BUILD/CMakeCache.txt" 2>/dev/null && STEPS=5000
+STEPS=${IAC_TEST_STEPS:-$STEPS}
 FAILS=0
 fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
 pids=()
@@ -93,7 +97,8 @@ text = open(sys.argv[2]).read()
 assert "iac/transition  [iac_msgs::Transition]  1 writer, " in text, text
 assert "  writer  world_bridge (world_bridge) run toolcheck  participant " in text, text
 PY
-"$TOOL" cat "$REC" --topic iac/transition >"$W/transitions.jsonl"
+"$TOOL" cat "$REC" >"$W/rec.jsonl"
+grep '"topic":"iac/transition"' "$W/rec.jsonl" >"$W/transitions.jsonl"
 /usr/bin/python3 - "$W/hz.jsonl" "$W/transitions.jsonl" <<'PY' || fail "hz against the recording: $(cat "$W/hz.jsonl")"
 import json, re, sys
 reports = [json.loads(l) for l in open(sys.argv[1])]
@@ -148,7 +153,7 @@ assert c['iac/transition'] == $B - $A + 1 and c['iac/world_spec'] == 0 and len(c
 " || fail "info of the filtered file: $(head -c 1500 "$W/steps-info.json")"
 "$TOOL" filter "$REC" -o "$W/one.mcap" --topic iac/transition --topic iac/world_spec >/dev/null
 "$TOOL" cat "$W/one.mcap" >"$W/one.jsonl"
-cmp -s "$W/one.jsonl" <("$TOOL" cat "$REC" --topic iac/transition --topic iac/world_spec) ||
+cmp -s "$W/one.jsonl" <(grep -E '"topic":"iac/(transition|world_spec)"' "$W/rec.jsonl") ||
   fail "filter --topic: cat differs from cat --topic of the whole"
 # --with-world-spec: the range keeps the world spec, so the runner layout
 # can be exported from it: the full trace's rows of those steps.
@@ -172,7 +177,6 @@ MID=$(((T0 + T1) / 2))
 "$TOOL" filter "$REC" -o "$W/h2.mcap" --start-time $MID >/dev/null
 "$TOOL" merge "$W/h1.mcap" "$W/h2.mcap" -o "$W/whole.mcap" >"$W/merge.log" 2>&1 || fail "merge: $(cat "$W/merge.log")"
 "$TOOL" doctor "$W/whole.mcap" >"$W/doctor-whole.txt" || fail "doctor of the merged file: $(cat "$W/doctor-whole.txt")"
-"$TOOL" cat "$REC" >"$W/rec.jsonl"
 "$TOOL" cat "$W/whole.mcap" >"$W/whole.jsonl"
 cmp -s "$W/rec.jsonl" "$W/whole.jsonl" && echo "ok: merge of the two time halves equals the whole ($(wc -l <"$W/rec.jsonl") messages)" ||
   fail "merge of the time halves differs from the whole: $(diff "$W/rec.jsonl" "$W/whole.jsonl" | head -c 600)"
