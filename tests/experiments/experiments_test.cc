@@ -16,6 +16,7 @@
 
 #include "services/experiments/format.h"
 #include "services/experiments/study.h"
+#include "services/experiments/study_report.h"
 #include "services/experiments/summary.h"
 #include "services/experiments/toy_room_report.h"
 
@@ -181,10 +182,45 @@ TEST(ToyRoomReportTest, PerRunFilesFromHandMadeData) {
   const std::string zones = ReadFile(dir / "zone_shares.csv");
   EXPECT_NE(zones.find("IAC,1,500,0.0000,1.0000,0.0000\n"), std::string::npos);
   EXPECT_NE(zones.find("IAC,2,750,1.0000,0.0000,0.0000\n"), std::string::npos);
+  // The MSE table lists each time once: t = 1000 is also the last step here.
+  EXPECT_NE(md.find("| policy | t=1000 |\n|---|---|\n| IAC |"), std::string::npos) << md;
   const auto j = nlohmann::json::parse(ReadFile(dir / "results.json"));
   EXPECT_EQ(j["runs"], 2);
   EXPECT_EQ(j["policies"]["IAC"]["wall_seconds"], 3.0);
   EXPECT_EQ(j["policies"]["IAC"]["shift_share"], 0.5);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ToyRoomReportTest, TheMseTableListsEachTimeOnce) {
+  // Tests the times of results.md's MSE table: a --quick batch of 3000
+  // steps lists t = 3000 once; those after the last step are left out.
+  EXPECT_EQ(MseTableTimes(3000), (std::vector<std::uint64_t>{1000, 3000}));
+  EXPECT_EQ(MseTableTimes(15000), (std::vector<std::uint64_t>{1000, 3000, 5000, 10000, 15000}));
+  EXPECT_EQ(MseTableTimes(10000), (std::vector<std::uint64_t>{1000, 3000, 5000, 10000}));
+  EXPECT_EQ(MseTableTimes(500), (std::vector<std::uint64_t>{500}));
+}
+
+TEST(StudyReportTest, TheMseColumnsListEachTimeOnce) {
+  // Tests study.md's toy-room table for a --quick study (2000 steps): one
+  // MSE column, t = 2000, in the header and in the row; a 10000-step study
+  // has t = 2000, 5000, 10000.
+  EXPECT_EQ(StudyMseTimes(2000), (std::vector<std::uint64_t>{2000}));
+  EXPECT_EQ(StudyMseTimes(10000), (std::vector<std::uint64_t>{2000, 5000, 10000}));
+  StudyPlan plan;
+  plan.toy_runs = 2;
+  plan.toy_steps = 2000;
+  const ToySummary s = SummariseToy("IAC", HandMadeToyRuns(), plan.rules, 1.0 / 3, 100);
+  StudyReport report(plan);
+  report.Add({.group = "epsilon", .name = "eps=0.6", .sets = {}},
+             {.toy = ToyOutcome{s, s}, .playground = std::nullopt});
+  const auto dir = FreshDir("iac_study_report_test");
+  const std::string md = report.WriteFinal(dir, 1.0);
+  EXPECT_NE(md.find("per 2000 steps | f2 MSE t=2000: setting / RANDOM | steps to MSE"),
+            std::string::npos)
+      << md;
+  EXPECT_EQ(md.find("t=5000"), std::string::npos) << md;
+  // Both have the table's 8 columns: the header's separator and the row.
+  EXPECT_NE(md.find("\n|---|---|---|---|---|---|---|---|\n| epsilon |"), std::string::npos) << md;
   std::filesystem::remove_all(dir);
 }
 
