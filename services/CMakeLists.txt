@@ -36,8 +36,6 @@ target_link_libraries(iac_tools PUBLIC iac_service iac_dds_raw iac_mcap iac_runn
 add_executable(iac-tool tools/main.cc)
 target_link_libraries(iac-tool PRIVATE iac_tools iac_warnings)
 
-# The robot client library and its example program (remote robots, docs/deploy.md).
-add_library(iac_robot_client robot/robot_client.cc)
-target_link_libraries(iac_robot_client PUBLIC iac_svc_world_bridge PRIVATE iac_warnings)
-add_executable(iac-robot-example robot/example_robot.cc)
-target_link_libraries(iac-robot-example PRIVATE iac_robot_client iac_warnings)
+# The robot client library, its example program and the robot SDK package
+# (remote robots, docs/robots.md).
+add_subdirectory(robot)

@@ -48,6 +48,13 @@ add_test(NAME remote_robot_netns_secure
                  $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
                  ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
 set_tests_properties(remote_robot_netns_secure PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
+# The robot SDK (docs/robots.md): installed, examples/robot built out of tree
+# against it (CMake and pkg-config), then run by iac-stack --robot external
+# and --robot PATH; iac-healthcheck on the waiting services.
+add_test(NAME robot_sdk
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/robot_sdk_test.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CXX_COMPILER} "${IAC_SANITIZE}")
+set_tests_properties(robot_sdk PROPERTIES TIMEOUT 180)
 # Three predictor hosts and the rest of the stack on a fourth, then a cut link.
 add_test(NAME shard_hosts_netns
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/shard_hosts_test.sh

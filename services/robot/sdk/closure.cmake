@@ -1,0 +1,46 @@
+# iac_sdk_closure(TARGET LINKS OUT): OUT is TARGET and every static library
+# of this project that it links, transitively (what the self-contained SDK
+# library is made of). An imported library of the closure that is not
+# header-only (an INTERFACE library) must be in LINKS, the SDK's own link
+# dependencies: configuring fails naming the one that is not.
+function(iac_sdk_closure target links out)
+  set(closure "")
+  set(todo ${target})
+  while(todo)
+    list(POP_FRONT todo t)
+    if(t IN_LIST closure OR t IN_LIST links)
+      continue()
+    endif()
+    if(NOT TARGET ${t})
+      message(FATAL_ERROR "iac_robot: ${target} links '${t}', which is no target here (a "
+                          "find_package missing in services/robot?) and not in IAC_ROBOT_LINKS")
+    endif()
+    get_target_property(type ${t} TYPE)
+    get_target_property(imported ${t} IMPORTED)
+    get_target_property(aliased ${t} ALIASED_TARGET)
+    if(aliased)
+      list(APPEND todo ${aliased})
+      continue()
+    endif()
+    if(imported)
+      if(NOT type STREQUAL "INTERFACE_LIBRARY" AND NOT t IN_LIST links)
+        message(FATAL_ERROR "iac_robot: ${target} links ${t} (${type}), which the SDK does "
+                            "not declare: add it to IAC_ROBOT_LINKS and to sdk/iac_robotConfig.cmake.in")
+      endif()
+      continue()
+    endif()
+    if(type STREQUAL "INTERFACE_LIBRARY")
+      continue()
+    endif()
+    if(NOT type STREQUAL "STATIC_LIBRARY")
+      message(FATAL_ERROR "iac_robot: ${target} links ${t}, a ${type}: only static libraries "
+                          "can go into the SDK's library")
+    endif()
+    list(APPEND closure ${t})
+    get_target_property(deps ${t} LINK_LIBRARIES)
+    if(deps)
+      list(APPEND todo ${deps})
+    endif()
+  endwhile()
+  set(${out} ${closure} PARENT_SCOPE)
+endfunction()
