@@ -11,6 +11,19 @@
 # that CYCLONEDDS_URI names. Host networking with that XML keeps DDS on
 # 127.0.0.1 of the host: never on eth0.
 #
+# Ports: with host networking nothing is mapped (compose discards `ports:`
+# there, and tests/deploy refuses them): a service that listens binds the
+# host's own port, as deploy/iac-stack's processes do. The Foxglove bridge's
+# WebSocket is 8765 and the dashboard's HTTP 8080 (the image EXPOSEs both);
+# from another machine, reach them through SSH (ssh -L 8765:127.0.0.1:8765
+# -L 8080:127.0.0.1:8080 HOST). Their --port flags take ${IAC_BRIDGE_PORT:-8765}
+# and ${IAC_DASHBOARD_PORT:-8080}, the manifest's @BRIDGE_PORT@ and
+# @DASHBOARD_PORT@ (docs/deploy.md, "Ports").
+#
+# Health: the image's HEALTHCHECK (deploy/iac-healthcheck) asks iac-tool
+# status whether the container's service reports ready, running, waiting or
+# done; `docker-compose ps` shows it.
+#
 # Variables: IAC_CONFIG_DIR (a host folder, mounted read-only at /config;
 # default this one, deploy/), IAC_CONFIG (the experiment JSON as the
 # containers see it; default /config/experiment.json, i.e.

@@ -11,3 +11,19 @@ set_tests_properties(deploy_launcher_fake_stack PROPERTIES TIMEOUT 300)
 # deploy/pki (docs/security.md): what it makes, what verify names, what it refuses.
 add_test(NAME deploy_pki COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/pki_test.sh $<TARGET_FILE:iac-tool>)
 set_tests_properties(deploy_pki PROPERTIES TIMEOUT 120 SKIP_RETURN_CODE 77)
+# The production image without a Docker engine (docs/deploy.md, "The image"):
+# the Dockerfile's stages, non-root user, HEALTHCHECK and ports, and the
+# compose file through `docker-compose config`; the self-test shows the old
+# single-stage Dockerfile and broken copies fail. Then the runtime stage's
+# package list, from the built executables.
+add_test(NAME deploy_container_check
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/container_check.py)
+add_test(NAME deploy_container_check_catches_mistakes
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/container_check.py --self-test)
+add_test(NAME deploy_runtime_packages
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/runtime_packages_test.sh
+                 $<TARGET_FILE:iac-world-bridge> $<TARGET_FILE:iac-predictor> $<TARGET_FILE:iac-assessor>
+                 $<TARGET_FILE:iac-selector> $<TARGET_FILE:iac-recorder> $<TARGET_FILE:iac-tool>
+                 $<TARGET_FILE:iac-run>)
+set_tests_properties(deploy_container_check deploy_container_check_catches_mistakes
+                     deploy_runtime_packages PROPERTIES TIMEOUT 60)

@@ -31,6 +31,8 @@ import subprocess
 import sys
 import tempfile
 
+import dockerfile as dockerfile_parser  # tests/deploy/dockerfile.py
+
 try:
     import yaml
 except ImportError:
@@ -73,16 +75,9 @@ def list_of(value):
     return list(value)
 
 
-def image_root(dockerfile_text):
-    """The folder of the image where the Dockerfile copies the repository (COPY . X)."""
-    workdir = "/"
-    for raw in dockerfile_text.splitlines():
-        words = raw.split()
-        if len(words) >= 2 and words[0].upper() == "WORKDIR":
-            workdir = os.path.join(workdir, words[1])
-        if len(words) == 3 and words[0].upper() == "COPY" and words[1] in (".", "./"):
-            return os.path.normpath(os.path.join(workdir, words[2]))
-    return None
+def image_xml(dockerfile_text):
+    """Where the image (the Dockerfile's final stage) holds its copy of the loopback XML."""
+    return dockerfile_parser.context_file_in_final_stage(dockerfile_text, LOOPBACK_XML)
 
 
 def normalize(arg, dds_path, where, errors):
@@ -140,11 +135,10 @@ def check(compose, manifest, dockerfile_text):
             errors.append(f"CYCLONEDDS_URI must be file:///<path>, got {given[0]}")
         else:
             dds_path = given[0][len("file://"):]
-            root = image_root(dockerfile_text)
-            want = os.path.join(root, LOOPBACK_XML) if root else None
+            want = image_xml(dockerfile_text)
             if dds_path != want:
                 errors.append(f"CYCLONEDDS_URI names {dds_path}, but the image's copy of "
-                              f"{LOOPBACK_XML} is {want} ({DOCKERFILE}: COPY . {root})")
+                              f"{LOOPBACK_XML} is {want} ({DOCKERFILE}, its final stage)")
 
     # The services and their command lines.
     names = [m[0] for m in manifest]
@@ -290,9 +284,11 @@ def self_test(root):
         errs, _ = check(c, m, dockerfile)
         print(f"{'caught' if errs else 'MISSED'}: {what}" + (f" ({errs[0]})" if errs else ""))
         failed += not errs
-    # The Dockerfile no longer copies the repository where CYCLONEDDS_URI points.
-    errs, _ = check(compose, manifest, dockerfile.replace("COPY . /opt/iac", "COPY . /srv/iac"))
-    print(f"{'caught' if errs else 'MISSED'}: the repository copied elsewhere in the image")
+    # The image no longer holds the XML where CYCLONEDDS_URI points.
+    moved = dockerfile.replace(f"{LOOPBACK_XML} /opt/iac/{LOOPBACK_XML}", f"{LOOPBACK_XML} /srv/iac/")
+    errs, _ = check(compose, manifest, moved)
+    print(f"{'caught' if errs else 'MISSED'}: the loopback XML copied elsewhere in the image"
+          + (f" ({errs[0]})" if errs else ""))
     failed += not errs
     # Through the launcher itself: a manifest that lost a flag.
     with tempfile.TemporaryDirectory() as tmp:
