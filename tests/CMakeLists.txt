@@ -55,6 +55,14 @@ add_test(NAME robot_sdk
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/robot_sdk_test.sh ${PROJECT_BINARY_DIR}
                  ${CMAKE_CXX_COMPILER} "${IAC_SANITIZE}")
 set_tests_properties(robot_sdk PROPERTIES TIMEOUT 180)
+# The same with the stack's side started by iac-stack run --robot external
+# --dds-config (docs/robots.md), the robot with the flags the launcher printed.
+add_test(NAME remote_robot_netns_launcher
+         COMMAND ${CMAKE_COMMAND} -E env LAUNCHER=1
+                 ${PROJECT_SOURCE_DIR}/tests/integration/remote_robot_test.sh
+                 $<TARGET_FILE_DIR:iac-predictor> $<TARGET_FILE:iac-run>
+                 ${PROJECT_SOURCE_DIR}/deploy/cyclonedds-remote.xml.in)
+set_tests_properties(remote_robot_netns_launcher PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL TRUE)
 # Three predictor hosts and the rest of the stack on a fourth, then a cut link.
 add_test(NAME shard_hosts_netns
          COMMAND ${PROJECT_SOURCE_DIR}/tests/integration/shard_hosts_test.sh

@@ -5,6 +5,8 @@ target_link_libraries(iac_robot_client PUBLIC iac_svc_world_bridge PRIVATE iac_w
 target_include_directories(iac_robot_client PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 add_executable(iac-robot-example example_robot.cc)
 target_link_libraries(iac-robot-example PRIVATE iac_robot_client iac_warnings)
+# Beside the services, where the tests and scripts find it.
+set_target_properties(iac-robot-example PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/services)
 
 # The robot SDK (docs/robots.md): `cmake --install BUILD --component robot`
 # installs one self-contained static library, libiac_robot.a (the client

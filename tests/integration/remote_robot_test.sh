@@ -8,12 +8,18 @@
 # its seed. With SECURE=1, every participant runs with DDS Security
 # (docs/security.md): the stack's services as their identities of deploy/pki
 # init, the robot as robot-1, whose key and request are made on the robot's
-# side and signed by the CA's (deploy/pki request, add-robot --csr).
-#   [SECURE=1] remote_robot_test.sh BIN_DIR RUNNER TEMPLATE
+# side and signed by the CA's (deploy/pki request, add-robot --csr). With
+# LAUNCHER=1, the stack's side is `deploy/iac-stack run --robot external
+# --dds-config` (docs/robots.md): the launcher waits for the robot and says
+# so, and the robot is started with the flags it printed, its own XML in
+# place of the stack's.
+#   [SECURE=1 | LAUNCHER=1] remote_robot_test.sh BIN_DIR RUNNER TEMPLATE
 # Exit 77 (skipped) when network namespaces cannot be made here (not root).
 set -uo pipefail
 BIN=$1 RUNNER=$2 TEMPLATE=$3
 SECURE=${SECURE:-0}
+LAUNCHER=${LAUNCHER:-0}
+ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 PKI_TOOL=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)/deploy/pki
 STEPS=${STEPS:-600}
 SEED=7
@@ -68,6 +74,31 @@ if ((SECURE)); then
     { echo "FAIL: deploy/pki"; cat "$work/pki.log"; exit 1; }
 fi
 
+# LAUNCHER=1: the stack through deploy/iac-stack in its namespace; once it
+# says it waits for a robot, the robot with the flags it printed (its own
+# XML for --dds-config). The recording is then the launcher's MCAP file.
+launch_stack_and_robot() {
+  local i flags=()
+  ip netns exec "$ns_stack" env IAC_BUILD_DIR="$(dirname "$BIN")" "$ROOT/deploy/iac-stack" run \
+    --robot external --dds-config "$work/stack.xml" --robot-timeout 40 --domain "$domain" \
+    --run-id remote --set steps="$STEPS" --set seed="$SEED" --out "$work/stack" >"$work/launcher.log" 2>&1 &
+  launcher_pid=$!
+  pids+=("$launcher_pid")
+  for i in $(seq 1 300); do
+    grep -q "start it with these flags" "$work/launcher.log" && break
+    sleep 0.1
+  done
+  read -r -a flags <<<"$(sed -n 's/.*start it with these flags: ROBOT-PROGRAM //p' "$work/launcher.log")"
+  ((${#flags[@]})) || { echo "FAIL: iac-stack did not say it waits for the robot"; cat "$work/launcher.log"; exit 1; }
+  for i in "${!flags[@]}"; do
+    [[ "${flags[i]}" == --dds-config ]] && flags[i + 1]=$work/robot.xml
+  done
+  CYCLONEDDS_URI=file://$work/robot.xml ip netns exec "$ns_robot" "$BIN/iac-robot-example" "${flags[@]}" \
+    >"$work/robot.log" 2>&1 &
+  robot_pid=$!
+  pids+=("$robot_pid")
+}
+
 common=(--domain "$domain" --run-id remote --set steps="$STEPS" --set seed="$SEED"
         --stack world_bridge,predictor,assessor,selector,recorder)
 start() {  # start NS XML LOG BINARY ARGS...
@@ -77,12 +108,16 @@ start() {  # start NS XML LOG BINARY ARGS...
     >"$work/$log.log" 2>&1 &
   pids+=($!)
 }
-start "$ns_stack" "$work/stack.xml$(identity "$work/pki" recorder)" recorder "$BIN/iac-recorder" --out "$work/rec.jsonl"
-start "$ns_stack" "$work/stack.xml$(identity "$work/pki" predictor)" predictor "$BIN/iac-predictor"
-start "$ns_stack" "$work/stack.xml$(identity "$work/pki" assessor)" assessor "$BIN/iac-assessor"
-start "$ns_stack" "$work/stack.xml$(identity "$work/pki" selector)" selector "$BIN/iac-selector"
-start "$ns_robot" "$work/robot.xml$(identity "$work/robot-pki" robot-1)" robot "$BIN/iac-robot-example"
-robot_pid=${pids[-1]}
+if ((LAUNCHER)); then
+  launch_stack_and_robot
+else
+  start "$ns_stack" "$work/stack.xml$(identity "$work/pki" recorder)" recorder "$BIN/iac-recorder" --out "$work/rec.jsonl"
+  start "$ns_stack" "$work/stack.xml$(identity "$work/pki" predictor)" predictor "$BIN/iac-predictor"
+  start "$ns_stack" "$work/stack.xml$(identity "$work/pki" assessor)" assessor "$BIN/iac-assessor"
+  start "$ns_stack" "$work/stack.xml$(identity "$work/pki" selector)" selector "$BIN/iac-selector"
+  start "$ns_robot" "$work/robot.xml$(identity "$work/robot-pki" robot-1)" robot "$BIN/iac-robot-example"
+  robot_pid=${pids[-1]}
+fi
 
 # Bounded wait for the robot to finish its steps.
 for _ in $(seq 1 600); do
@@ -97,6 +132,15 @@ fi
 wait "$robot_pid"
 rc=$?
 [[ $rc -eq 0 ]] || { echo "FAIL: the robot exited with $rc"; tail -n 20 "$work"/*.log; exit 1; }
+if ((LAUNCHER)); then
+  for _ in $(seq 1 300); do
+    kill -0 "$launcher_pid" 2>/dev/null || break
+    sleep 0.1
+  done
+  wait "$launcher_pid" || { echo "FAIL: iac-stack run --robot external exited with $?"; tail -n 30 "$work/launcher.log"; exit 1; }
+  grep -q "a robot appeared on domain $domain" "$work/launcher.log" || { echo "FAIL: no 'a robot appeared'"; exit 1; }
+  "$BIN/iac-tool" cat "$work/stack/remote.mcap" >"$work/rec.jsonl" || { echo "FAIL: iac-tool cat"; exit 1; }
+fi
 # Let the recorder drain, then stop everything.
 for _ in $(seq 1 100); do
   alive=0

@@ -105,7 +105,7 @@ stack run --robot external --robot-timeout 40 --domain "${domains[0]}" --run-id 
   --out "$work/ext" "${common[@]}" >"$work/ext.log" 2>&1 &
 stack_pid=$!
 for _ in $(seq 1 300); do
-  grep -q "waiting for a robot to appear on domain ${domains[0]}" "$work/ext.log" && break
+  grep -q "start it with these flags" "$work/ext.log" && break
   kill -0 "$stack_pid" 2>/dev/null || break
   sleep 0.1
 done
