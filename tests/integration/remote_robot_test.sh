@@ -12,8 +12,8 @@
 # LAUNCHER=1, the stack's side is `deploy/iac-stack run --robot external
 # --dds-config` (docs/robots.md): the launcher waits for the robot and says
 # so, and the robot is started with the flags it printed, its own XML in
-# place of the stack's.
-#   [SECURE=1 | LAUNCHER=1] remote_robot_test.sh BIN_DIR RUNNER TEMPLATE
+# place of the stack's (both together: the launcher's --secure).
+#   [SECURE=1] [LAUNCHER=1] remote_robot_test.sh BIN_DIR RUNNER TEMPLATE
 # Exit 77 (skipped) when network namespaces cannot be made here (not root).
 set -uo pipefail
 BIN=$1 RUNNER=$2 TEMPLATE=$3
@@ -78,10 +78,12 @@ fi
 # says it waits for a robot, the robot with the flags it printed (its own
 # XML for --dds-config). The recording is then the launcher's MCAP file.
 launch_stack_and_robot() {
-  local i flags=()
+  local i flags=() secure=()
+  ((SECURE)) && secure=(--secure --pki "$work/pki")
   ip netns exec "$ns_stack" env IAC_BUILD_DIR="$(dirname "$BIN")" "$ROOT/deploy/iac-stack" run \
     --robot external --dds-config "$work/stack.xml" --robot-timeout 40 --domain "$domain" \
-    --run-id remote --set steps="$STEPS" --set seed="$SEED" --out "$work/stack" >"$work/launcher.log" 2>&1 &
+    --run-id remote --set steps="$STEPS" --set seed="$SEED" --out "$work/stack" "${secure[@]}" \
+    >"$work/launcher.log" 2>&1 &
   launcher_pid=$!
   pids+=("$launcher_pid")
   for i in $(seq 1 300); do
@@ -91,7 +93,7 @@ launch_stack_and_robot() {
   read -r -a flags <<<"$(sed -n 's/.*start it with these flags: ROBOT-PROGRAM //p' "$work/launcher.log")"
   ((${#flags[@]})) || { echo "FAIL: iac-stack did not say it waits for the robot"; cat "$work/launcher.log"; exit 1; }
   for i in "${!flags[@]}"; do
-    [[ "${flags[i]}" == --dds-config ]] && flags[i + 1]=$work/robot.xml
+    [[ "${flags[i]}" == --dds-config ]] && flags[i + 1]=$work/robot.xml$(identity "$work/robot-pki" robot-1)
   done
   CYCLONEDDS_URI=file://$work/robot.xml ip netns exec "$ns_robot" "$BIN/iac-robot-example" "${flags[@]}" \
     >"$work/robot.log" 2>&1 &
