@@ -169,6 +169,12 @@ check 2 "deploy/pki (no subcommand)" "$ROOT/deploy/pki"
 check 2 "deploy/pki add-identity x --role no-such-role" "$ROOT/deploy/pki" add-identity x --role no-such-role --dir "$work/pki" &&
   stderr_has pki "^pki: error: unknown role 'no-such-role'"
 check 2 "deploy/pki add-robot 'bad name'" "$ROOT/deploy/pki" add-robot "bad name" --dir "$work/pki"
+help deploy/iac-healthcheck "$ROOT/deploy/iac-healthcheck"
+bad_flag iac-healthcheck deploy/iac-healthcheck "$ROOT/deploy/iac-healthcheck"
+help deploy/runtime-packages "$ROOT/deploy/runtime-packages"
+bad_flag runtime-packages deploy/runtime-packages "$ROOT/deploy/runtime-packages"
+check 2 "deploy/runtime-packages (no argument)" "$ROOT/deploy/runtime-packages" &&
+  stderr_has runtime-packages '^runtime-packages: error: no executable'
 help "iac-tool status" "$tool" status
 check 2 "iac-tool status --wait-for no-such-state" "$tool" status --wait-for no-such-state
 

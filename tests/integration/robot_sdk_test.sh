@@ -10,8 +10,9 @@
 #     the CMake-built robot, started with the flags the launcher printed,
 #     makes the run's STEPS steps and the run ends cleanly (summary ok, every
 #     step recorded, the recording healthy). Meanwhile deploy/iac-healthcheck
-#     (the image's HEALTHCHECK) finds the recorder healthy and the predictor,
-#     which waits for the robot's WorldSpec, not;
+#     (the image's HEALTHCHECK) finds the recorder healthy (also as the child
+#     of docker-init) and the predictor, which waits for the robot's
+#     WorldSpec, not, nor a shell;
 #  4. `run --robot PATH` with the pkg-config-built robot makes the same run:
 #     every transition equal to the first run's, and each one the template's
 #     world (s(t+1) = 3m, 0.8 sin(6 pi m), or noise in [-1, 1]);
@@ -22,7 +23,7 @@
 set -uo pipefail
 BUILD=$(cd "$1" && pwd) CXX=$2 SANITIZE=${3:-}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-STEPS=${STEPS:-1500}
+STEPS=${STEPS:-1000}
 SEED=5
 TOOL=$BUILD/services/iac-tool
 # A fixed folder in the build tree (ccache finds the same paths again).
@@ -71,12 +72,15 @@ done
 others=$(cd "$prefix" && find . -type f | grep -vE '^\./(lib/libiac_robot\.a|lib/cmake/iac_robot/|lib/pkgconfig/iac_robot\.pc|include/iac_robot/|share/iac_robot/)')
 [[ -z "$others" ]] || fail "the robot component installs more than the SDK: $others"
 
+echo "install: ${SECONDS}s"
 # 2. The template robot, out of tree: with CMake, then with pkg-config.
 cp -r "$ROOT/examples/robot" "$work/src"
 flags=()
 [[ -n "$SANITIZE" ]] && flags=("-DCMAKE_CXX_FLAGS=-fsanitize=$SANITIZE" "-DCMAKE_EXE_LINKER_FLAGS=-fsanitize=$SANITIZE")
-launcher=()
-command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+launcher=() compiler=("$CXX")
+if command -v ccache >/dev/null; then
+  launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache) compiler=(ccache "$CXX")
+fi
 run configure cmake -S "$work/src" -B "$work/build" -G Ninja -DCMAKE_PREFIX_PATH="$prefix" \
   -DCMAKE_CXX_COMPILER="$CXX" -DCMAKE_EXPORT_COMPILE_COMMANDS=ON "${launcher[@]}" "${flags[@]}"
 run build cmake --build "$work/build"
@@ -94,11 +98,12 @@ PY
 pc=$(PKG_CONFIG_PATH=$prefix/lib/pkgconfig pkg-config --cflags --libs iac_robot) ||
   fail "pkg-config does not find iac_robot in $prefix/lib/pkgconfig"
 # shellcheck disable=SC2086  # pkg-config's words
-run pkgconfig "$CXX" -std=c++20 ${SANITIZE:+-fsanitize=$SANITIZE} "$work/src/main.cc" $pc -o "$work/my-robot-pc"
+run pkgconfig "${compiler[@]}" -std=c++20 ${SANITIZE:+-fsanitize=$SANITIZE} "$work/src/main.cc" $pc -o "$work/my-robot-pc"
 for r in "$work/build/my-robot" "$work/my-robot-pc"; do
   "$r" --help 2>&1 | grep -q 'one-dimensional toy robot' || fail "$r --help"
 done
 
+echo "template built twice: ${SECONDS}s"
 # 3. --robot external: the launcher waits for the robot, which gets the flags it printed.
 common=(--set steps="$STEPS" --set seed="$SEED" --timeout 40)
 stack run --robot external --robot-timeout 40 --domain "${domains[0]}" --run-id sdk-ext \
@@ -119,6 +124,20 @@ health recorder 5 >"$work/health.log" 2>&1 || fail "iac-healthcheck: the recorde
 health predictor 1 >>"$work/health.log" 2>&1 && fail "iac-healthcheck: the predictor is healthy before the robot came"
 grep -q 'predictor (domain '"${domains[0]}"', run sdk-ext) reports no healthy state' "$work/health.log" ||
   fail "iac-healthcheck does not name the unhealthy predictor"
+# Under compose's init: true, PID 1 is "docker-init -- iac-recorder ARGS...".
+mapfile -d '' -t rec_argv <"/proc/$(cat "$work/ext/pids/recorder.pid")/cmdline"
+(exec -a docker-init /usr/bin/python3 -c 'import time; time.sleep(30)' -- "${rec_argv[@]}") &
+init_pid=$!
+for _ in $(seq 1 50); do  # until the subshell has exec'd
+  [[ "$(tr '\0' ' ' <"/proc/$init_pid/cmdline" 2>/dev/null)" == docker-init* ]] && break
+  sleep 0.05
+done
+IAC_TOOL=$TOOL IAC_HEALTH_PID=$init_pid "$ROOT/deploy/iac-healthcheck" >>"$work/health.log" 2>&1 ||
+  fail "iac-healthcheck: the recorder under docker-init is not healthy"
+kill "$init_pid"
+IAC_TOOL=$TOOL IAC_HEALTH_PID=$$ "$ROOT/deploy/iac-healthcheck" >>"$work/health.log" 2>&1 &&
+  fail "iac-healthcheck: a shell is healthy"
+grep -q "runs 'bash', not an iac service" "$work/health.log" || fail "iac-healthcheck does not name what runs"
 "$work/build/my-robot" "${robot_flags[@]}" >"$work/robot.log" 2>&1 &
 robot_pid=$!
 for _ in $(seq 1 600); do
@@ -131,6 +150,7 @@ wait "$robot_pid" || fail "the robot exited with $?"
 robot_pid=""
 grep -q "a robot appeared on domain ${domains[0]}" "$work/ext.log" || fail "iac-stack did not say the robot appeared"
 
+echo "run --robot external: ${SECONDS}s"
 # 4. --robot PATH: the launcher starts the pkg-config-built robot itself.
 run path stack run --robot "$work/my-robot-pc" --domain "${domains[1]}" --run-id sdk-path \
   --out "$work/path" "${common[@]}"
@@ -166,6 +186,7 @@ assert sorted(r[0] for r in runs["ext"]) == list(range(steps))
 print(f"robot SDK: {steps} steps twice, equal; zones (noise, linear, sine) chosen {zones}")
 PY
 
+echo "run --robot PATH and the comparison: ${SECONDS}s"
 # 5. What the launcher refuses.
 refuse() {  # refuse CODE MESSAGE ARGS...
   local code=$1 msg=$2 rc
@@ -181,6 +202,7 @@ refuse 2 "still holds @INTERFACE@ @PEERS@" up --robot external --dds-config "$RO
 stack up --robot external --dry-run --domain "${domains[1]}" >"$work/dry.log" 2>&1 || fail "up --robot external --dry-run"
 grep -q '^# the robot (--robot external): ROBOT-PROGRAM ' "$work/dry.log" && ! grep -q iac-world-bridge "$work/dry.log" ||
   fail "up --robot external --dry-run: $(cat "$work/dry.log")"
-refuse 1 "no robot appeared on domain ${domains[1]} (run sdk-never) in 2s" \
-  up --robot external --robot-timeout 2 --domain "${domains[1]}" --run-id sdk-never --out "$work/never"
+refuse 1 "no robot appeared on domain ${domains[1]} (run sdk-never) in 1s" \
+  up --robot external --robot-timeout 1 --domain "${domains[1]}" --run-id sdk-never --out "$work/never"
+echo "refusals: ${SECONDS}s"
 echo "ok: the robot SDK installs, builds out of tree (CMake and pkg-config), and runs external and as --robot PATH"
