@@ -42,7 +42,11 @@ if(IAC_FUZZ)
   add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 if(CMAKE_BUILD_TYPE MATCHES "Rel")
-  add_compile_options(-O2 -march=x86-64-v2)
+  add_compile_options(-O2)
+  # x86-64 only: a robot's computer building the robot SDK may be an ARM board.
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$")
+    add_compile_options(-march=x86-64-v2)
+  endif()
 endif()
 
 include(CTest)
