@@ -26,7 +26,8 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 STEPS=${STEPS:-1000}
 SEED=5
 TOOL=$BUILD/services/iac-tool
-# A fixed folder in the build tree (ccache finds the same paths again).
+# A fixed folder in the build tree (ccache finds the same paths again),
+# removed once the test passed.
 work=$BUILD/robot-sdk-test
 rm -rf "$work"
 mkdir -p "$work"
@@ -205,4 +206,5 @@ grep -q '^# the robot (--robot external): ROBOT-PROGRAM ' "$work/dry.log" && ! g
 refuse 1 "no robot appeared on domain ${domains[1]} (run sdk-never) in 1s" \
   up --robot external --robot-timeout 1 --domain "${domains[1]}" --run-id sdk-never --out "$work/never"
 echo "refusals: ${SECONDS}s"
+rm -rf "$work"  # about 250 MB (the library's debug info); kept after a failure
 echo "ok: the robot SDK installs, builds out of tree (CMake and pkg-config), and runs external and as --robot PATH"
