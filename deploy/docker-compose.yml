@@ -15,7 +15,8 @@
 # default this one, deploy/), IAC_CONFIG (the experiment JSON as the
 # containers see it; default /config/experiment.json, i.e.
 # deploy/experiment.json), IAC_DOMAIN (DDS domain id, default 0), IAC_RUN_ID
-# (the run id, also the recording's name in the volume; default compose).
+# (the run id, also the recording's name in the volume; default compose),
+# IAC_BRIDGE_PORT (the Foxglove bridge's port on the host, default 8765).
 version: "3.8"
 
 x-iac-service: &iac-service
@@ -116,6 +117,24 @@ services:
       - /opt/iac/deploy/cyclonedds-loopback.xml
       - --stack
       - world_bridge,predictor,assessor,selector,recorder
+
+  foxglove_bridge:
+    <<: *iac-service
+    depends_on: [world_bridge]
+    command:
+      - iac-foxglove-bridge
+      - --config
+      - ${IAC_CONFIG:-/config/experiment.json}
+      - --domain
+      - ${IAC_DOMAIN:-0}
+      - --run-id
+      - ${IAC_RUN_ID:-compose}
+      - --dds-config
+      - /opt/iac/deploy/cyclonedds-loopback.xml
+      - --stack
+      - world_bridge,predictor,assessor,selector,recorder
+      - --port
+      - ${IAC_BRIDGE_PORT:-8765}
 
 volumes:
   recordings:

@@ -41,3 +41,6 @@ add_library(iac_robot_client robot/robot_client.cc)
 target_link_libraries(iac_robot_client PUBLIC iac_svc_world_bridge PRIVATE iac_warnings)
 add_executable(iac-robot-example robot/example_robot.cc)
 target_link_libraries(iac-robot-example PRIVATE iac_robot_client iac_warnings)
+
+# The Foxglove WebSocket bridge, an observer of the run (docs/foxglove.md).
+add_subdirectory(foxglove_bridge)

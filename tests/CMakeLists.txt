@@ -16,6 +16,7 @@ add_subdirectory(deploy)
 add_subdirectory(mcap)
 add_subdirectory(recorder)
 add_subdirectory(fuzz)
+add_subdirectory(foxglove)
 
 # Integration tests of the DDS stack: the real service executables as child
 # processes, each test on a domain id of its own over the loopback XML.

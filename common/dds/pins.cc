@@ -128,8 +128,10 @@ WriterPins::Entry WriterPins::Judge(const ReaderBase& reader, dds_instance_handl
                std::to_string(predictors_) + " instance(s))";
   } else {
     e.name = tag->name;
-    // One participant per role, but one per instance of the predictors.
-    const std::string slot = tag->role == kPredictor ? tag->name : tag->role;
+    // One participant per role, but one per instance of the predictors and
+    // of the tools (observers such as the Foxglove bridge, each its own).
+    const bool per_instance = tag->role == kPredictor || tag->role == kTool;
+    const std::string slot = per_instance ? tag->name : tag->role;
     e.run = Pin(slot, id.participant);
     if (!e.run) {
       e.retry = true;

@@ -8,8 +8,9 @@
 //    (TopicInfo::writers) (a predictor also one of the run's instance names),
 //    and
 //  - belongs to the participant pinned to that role's slot: the first one
-//    seen declaring it. A role has one slot, except the predictors: one for
-//    each instance name ("predictor", "predictor-2"). A later participant
+//    seen declaring it. A role has one slot, except the predictors and the
+//    tools (observers): one for each instance name ("predictor",
+//    "predictor-2", "foxglove_bridge"). A later participant
 //    declaring a slot that is held is foreign while the holder is alive;
 //    once the holder is gone (Cyclone disposed it: it left, or its lease ran
 //    out after a kill), the next claimant takes the slot: a restarted

@@ -22,6 +22,8 @@
 set -uo pipefail
 BUILD=$1 MODE=$2
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# The stack's Foxglove bridge on a port of its own (tests run in parallel).
+export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 TOOL=$BUILD/services/iac-tool
 work=$(mktemp -d)
 mnt=""

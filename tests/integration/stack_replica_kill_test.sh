@@ -8,6 +8,8 @@
 set -uo pipefail
 BUILD=$1 SEED=${2:-7}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# The stack's Foxglove bridge on a port of its own (tests run in parallel).
+export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 work=$(mktemp -d)
 domain=$((60 + $$ % 40))
 trap 'IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" down --out "$work/stack" --grace 2 >/dev/null 2>&1; rm -rf "$work"' EXIT

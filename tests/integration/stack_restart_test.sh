@@ -12,6 +12,8 @@
 set -uo pipefail
 BUILD=$1 MODE=${2:-predictor} SEED=${3:-5}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# The stack's Foxglove bridge on a port of its own (tests run in parallel).
+export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 STACK=("$ROOT/deploy/iac-stack")
 work=$(mktemp -d)
 domain=$((20 + $$ % 40))

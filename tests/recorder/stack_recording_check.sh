@@ -19,6 +19,8 @@ set -euo pipefail
 BUILD=$1 NPM=$2 W=$3
 HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
+# The stack's Foxglove bridge on a port of its own (tests run in parallel).
+export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 TOOL=$BUILD/services/iac-tool
 XML=$ROOT/deploy/cyclonedds-loopback.xml
 export CYCLONEDDS_URI=file://$XML IAC_BUILD_DIR=$BUILD

@@ -1,0 +1,144 @@
+#include "services/foxglove_bridge/bridge.h"
+
+#include <spdlog/spdlog.h>
+
+#include "common/dds/convert.h"
+#include "common/dds/recording_idl.h"
+#include "common/mcap/conventions.h"
+
+namespace iac::svc {
+namespace {
+// How long a service may send no status before it counts as gone.
+constexpr auto kGone = std::chrono::seconds(2);
+// How long the topics must be quiet, once the stack is done, before the
+// bridge is done too (the last samples may trail the last status).
+constexpr auto kQuiet = std::chrono::milliseconds(300);
+
+std::uint64_t NowNs() {
+  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
+                                        std::chrono::system_clock::now().time_since_epoch())
+                                        .count());
+}
+}  // namespace
+
+struct FoxgloveBridge::Topic {
+  dds::RawTopic raw;
+  std::uint32_t channel = 0;
+  bool latch = false;  // the latched profile: late subscribers get the history
+  std::unique_ptr<dds::RawTopicEntity> entity;
+  std::unique_ptr<dds::RawReader> reader;
+};
+
+std::vector<foxglove::Channel> StackChannels() {
+  std::vector<foxglove::Channel> out;
+  std::uint32_t id = 0;
+  for (const dds::RawTopic& t : dds::StackRawTopics()) {
+    out.push_back({++id, t.name, std::string(mcap::kMessageEncodingCdr), t.type_name,
+                   dds::StackRecordingIdl(), std::string(mcap::kSchemaEncodingOmgIdl)});
+  }
+  return out;
+}
+
+void ValidateBridgeOptions(const BridgeOptions& bo) {
+  if (bo.server.queue == 0) throw ConfigError("--client-queue", "must be at least 1");
+  if (bo.server.socket_kib < 4 || bo.server.socket_kib > 65536) {
+    throw ConfigError("--socket-kib", "must be in [4, 65536]");
+  }
+}
+
+FoxgloveBridge::FoxgloveBridge(const dds::ServiceOptions& opts, const Experiment& config,
+                               const BridgeOptions& bo)
+    : Service(dds::Role::kTool, opts, config), bo_(bo) {
+  ValidateBridgeOptions(bo_);
+  std::uint32_t channel = 0;
+  for (const dds::RawTopic& rt : dds::StackRawTopics()) {
+    auto t = std::make_unique<Topic>();
+    t->raw = rt;
+    t->channel = ++channel;
+    t->latch = *rt.id == dds::TopicId::kWorldSpec || *rt.id == dds::TopicId::kRegionSplit;
+    dds::Qos rq = dds::TopicQos(*rt.id);
+    if (bo_.best_effort) rq.BestEffort();
+    rq.UserData(reader_tag_);
+    t->entity = std::make_unique<dds::RawTopicEntity>(participant_, rt, dds::TopicQos(*rt.id));
+    t->reader = std::make_unique<dds::RawReader>(participant_, *t->entity, rq);
+    waitset_.Attach(t->reader->condition(), 1);
+    topics_.push_back(std::move(t));
+  }
+  foxglove::ServerOptions so = bo_.server;
+  so.name = "iac-foxglove-bridge";
+  so.metadata = {{"run_id", run_id_}, {"domain", std::to_string(opts.domain)}};
+  server_ = std::make_unique<foxglove::FoxgloveServer>(so, StackChannels());
+  last_sample_ = std::chrono::steady_clock::now();
+  spdlog::info(
+      "serving {} channels of run '{}' on ws://{}:{} (foxglove.websocket.v1; at most {} "
+      "messages queued per client)",
+      topics_.size(), run_id_, so.host, server_->port(), so.queue);
+}
+
+FoxgloveBridge::~FoxgloveBridge() {
+  const foxglove::ServerCounts c = server_->counts();
+  server_.reset();
+  spdlog::info("sent {} messages to {} client(s); dropped {} for {} slow client(s)", c.sent,
+               c.connections, c.dropped, c.slow_clients);
+}
+
+void FoxgloveBridge::Poll() {
+  bool data = false;
+  for (auto& t : topics_) data = TakeTopic(*t) || data;
+  const auto now = std::chrono::steady_clock::now();
+  if (data) last_sample_ = now;
+  if (state() == dds::State::kReady && data_samples_ > 0) SetState(dds::State::kRunning);
+  if (state() == dds::State::kRunning && StackDone() && now - last_sample_ >= kQuiet) {
+    SetState(dds::State::kDone);
+  }
+}
+
+bool FoxgloveBridge::TakeTopic(Topic& t) {
+  const bool status = *t.raw.id == dds::TopicId::kServiceStatus;
+  bool data = false;
+  const std::uint64_t recv = NowNs();  // every sample of one take was received by then
+  t.reader->TakeAll([&](std::span<const std::uint8_t> bytes, const dds_sample_info_t& info) {
+    if (!FromRun(*t.reader, info, *t.raw.id)) return;
+    CountReceived();
+    server_->Publish(t.channel, recv, bytes.data(), bytes.size(), t.latch);
+    if (status) {
+      NoteStatus(t, bytes);
+    } else {
+      data = true;
+      ++data_samples_;
+    }
+  });
+  return data;
+}
+
+void FoxgloveBridge::NoteStatus(const Topic& t, std::span<const std::uint8_t> bytes) {
+  try {
+    dds::DecodedSample s(t.raw.desc, bytes);
+    const auto& m = s.as<iac_msgs_ServiceStatus>();
+    if (dds::View(m.run_id) == run_id_) {
+      services_[std::string(dds::View(m.service))] = {dds::RoleOf(m), dds::StateOf(m),
+                                                      std::chrono::steady_clock::now()};
+    }
+  } catch (const dds::CdrError& e) {
+    spdlog::warn("an undecodable ServiceStatus: {}", e.what());
+  }
+}
+
+bool FoxgloveBridge::StackDone() const {
+  const auto now = std::chrono::steady_clock::now();
+  for (const dds::Role role : stack()) {
+    bool done = false;
+    for (const auto& [name, h] : services_) {
+      if (h.role != role) continue;
+      if (h.state == dds::State::kDone) {
+        done = true;
+      } else if (now - h.at < kGone) {
+        return false;
+      }
+    }
+    if (!done) return false;
+  }
+  return true;
+}
+
+}  // namespace iac::svc
