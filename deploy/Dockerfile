@@ -26,7 +26,7 @@ RUN rm -rf build build-* out \
  && cmake -S . -B /var/tmp/iac-build -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
       -DIAC_BENCHMARKS=OFF -DIAC_WERROR=OFF \
  && cmake --build /var/tmp/iac-build -j "$JOBS" \
-      --target iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-run \
+      --target iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-run iac-foxglove-bridge \
  && find /var/tmp/iac-build/services -maxdepth 2 -type f -name 'iac-*' -perm -u+x \
       -exec install -m 0755 {} /usr/local/bin/ \; \
  && rm -rf /var/tmp/iac-build

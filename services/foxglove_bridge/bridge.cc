@@ -1,5 +1,6 @@
 #include "services/foxglove_bridge/bridge.h"
 
+#include <arpa/inet.h>
 #include <spdlog/spdlog.h>
 
 #include "common/dds/convert.h"
@@ -40,6 +41,11 @@ std::vector<foxglove::Channel> StackChannels() {
 }
 
 void ValidateBridgeOptions(const BridgeOptions& bo) {
+  in6_addr addr{};
+  if (inet_pton(AF_INET, bo.server.host.c_str(), &addr) != 1 &&
+      inet_pton(AF_INET6, bo.server.host.c_str(), &addr) != 1) {
+    throw ConfigError("--host", "'" + bo.server.host + "' is not an IPv4 or IPv6 address");
+  }
   if (bo.server.queue == 0) throw ConfigError("--client-queue", "must be at least 1");
   if (bo.server.socket_kib < 4 || bo.server.socket_kib > 65536) {
     throw ConfigError("--socket-kib", "must be in [4, 65536]");
@@ -49,7 +55,6 @@ void ValidateBridgeOptions(const BridgeOptions& bo) {
 FoxgloveBridge::FoxgloveBridge(const dds::ServiceOptions& opts, const Experiment& config,
                                const BridgeOptions& bo)
     : Service(dds::Role::kTool, opts, config), bo_(bo) {
-  ValidateBridgeOptions(bo_);
   std::uint32_t channel = 0;
   for (const dds::RawTopic& rt : dds::StackRawTopics()) {
     auto t = std::make_unique<Topic>();

@@ -35,7 +35,8 @@ std::vector<foxglove::Channel> StackChannels();
 
 class FoxgloveBridge final : public dds::Service {
  public:
-  // Throws std::runtime_error if it cannot listen, ConfigError for bad options.
+  // Throws std::runtime_error if it cannot listen (the options are
+  // ValidateBridgeOptions'd first).
   FoxgloveBridge(const dds::ServiceOptions& opts, const Experiment& config,
                  const BridgeOptions& bo);
   ~FoxgloveBridge() override;

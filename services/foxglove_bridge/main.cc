@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
                      "subscribe best effort: never acknowledges, may miss samples");
       },
       [&](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
+        iac::svc::ValidateBridgeOptions(bo);  // before DDS starts: exit 2
         return std::make_unique<iac::svc::FoxgloveBridge>(o, e, bo);
       });
 }

@@ -111,7 +111,7 @@ done
 EOF
 chmod +x "$IAC_BUILD_DIR/services/iac-tool"
 for s in recorder:iac-recorder predictor:iac-predictor assessor:iac-assessor \
-  selector:iac-selector world_bridge:iac-world-bridge; do
+  selector:iac-selector world_bridge:iac-world-bridge foxglove_bridge:iac-foxglove-bridge; do
   mkdir -p "$IAC_BUILD_DIR/services/${s%%:*}"
   cp "$TMP/fake" "$IAC_BUILD_DIR/services/${s%%:*}/${s#*:}"
 done
@@ -136,11 +136,11 @@ grep -q -- "--out $OUT/fake-1.mcap" "$OUT/logs/recorder.log" || fail "the record
 check "the states are read on the up's domain, of its run" \
   grep -q -- "--domain 201 --run-id fake-1 --dds-config $xml " "$FAKE_STATUS.args"
 
-# status: five alive, with the state and step they report; logs: one
+# status: six alive, with the state and step they report; logs: one
 # service's log.
 if "$STACK" status --out "$OUT" >"$TMP/status.log" 2>&1 &&
-  [[ $(grep -c ' alive ' "$TMP/status.log") == 5 ]]; then
-  ok "status shows five services alive"
+  [[ $(grep -c ' alive ' "$TMP/status.log") == 6 ]]; then
+  ok "status shows six services alive (the Foxglove bridge among them)"
 else
   fail "status: $(cat "$TMP/status.log")"
 fi
@@ -160,7 +160,7 @@ fi
 if "$STACK" status --out "$OUT" >"$TMP/status2.log" 2>&1; then
   fail "status succeeds after down"
 fi
-check "down stops all five" test "$(grep -c 'dead: exit 0' "$TMP/status2.log")" = 5
+check "down stops all six" test "$(grep -c 'dead: exit 0' "$TMP/status2.log")" = 6
 [[ $(tail -n 1 "$TMP/down.log") == *"recorder: stopped"* ]] || fail "the recorder was not stopped last: $(cat "$TMP/down.log")"
 
 # run: up, the world bridge's steps, down, summary.
@@ -222,6 +222,19 @@ rm -f "$OUT/rc/selector"
 "$STACK" down --out "$OUT" --grace 1 >/dev/null 2>&1 || true
 check "a foreign PID is not signalled" kill -0 "$other"
 kill "$other" 2>/dev/null || true
+
+# The Foxglove bridge: on --bridge-port (or IAC_BRIDGE_PORT), left out with
+# --no-bridge, and with --secure; a port out of range is a usage error.
+bridge_on() { grep 'iac-foxglove-bridge' "$TMP/dry.log" | grep -q -- "--port $1\$"; }
+"$STACK" up --out "$OUT" --dry-run --bridge-port 9876 >"$TMP/dry.log" 2>&1
+check "--bridge-port reaches the bridge" bridge_on 9876
+IAC_BRIDGE_PORT=9877 "$STACK" up --out "$OUT" --dry-run >"$TMP/dry.log" 2>&1
+check "IAC_BRIDGE_PORT reaches the bridge" bridge_on 9877
+"$STACK" up --out "$OUT" --dry-run --no-bridge >"$TMP/dry.log" 2>&1
+check "--no-bridge starts no bridge" test "$(grep -c iac-foxglove-bridge "$TMP/dry.log")" = 0
+check "--no-bridge starts the five" test "$(grep -c '^CYCLONEDDS_URI=' "$TMP/dry.log")" = 5
+"$STACK" up --out "$OUT" --dry-run --bridge-port 70000 >"$TMP/dry.log" 2>&1 && fail "--bridge-port 70000 accepted"
+check "--bridge-port 70000 is refused" grep -q -- '--bridge-port (or IAC_BRIDGE_PORT) must be a TCP port' "$TMP/dry.log"
 
 if ((FAILS)); then
   echo "$FAILS check(s) failed; the launcher's output:"
