@@ -7,3 +7,7 @@ add_test(NAME foxglove_bridge_stack
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/bridge_stack_check.sh
           ${PROJECT_BINARY_DIR} ${PROJECT_BINARY_DIR}/npm ${CMAKE_CURRENT_BINARY_DIR}/bridge_check)
 set_tests_properties(foxglove_bridge_stack PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 180 RUN_SERIAL TRUE)
+# Each tool instance (the bridge, another observer) pins a slot of its own.
+iac_test(foxglove_tool_slots_test SOURCES tool_slots_test.cc LIBS iac_dds)
+target_compile_definitions(foxglove_tool_slots_test PRIVATE
+  IAC_LOOPBACK_XML="${PROJECT_SOURCE_DIR}/deploy/cyclonedds-loopback.xml")
