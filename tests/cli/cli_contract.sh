@@ -71,6 +71,19 @@ for s in "${services[@]}"; do
     stderr_has "$s" "^$s: error: IAC_DOMAIN"
 done
 
+# ---- the Foxglove bridge (ServiceMain too, in a folder of its own; docs/foxglove.md)
+bridge=$BIN/foxglove_bridge/iac-foxglove-bridge
+help iac-foxglove-bridge "$bridge"
+bad_flag iac-foxglove-bridge iac-foxglove-bridge "$bridge"
+check 2 "iac-foxglove-bridge --config MISSING" "$bridge" --config "$missing" &&
+  stderr_has iac-foxglove-bridge "^iac-foxglove-bridge: error: .*$missing"
+check 0 "IAC_DOMAIN=77 iac-foxglove-bridge --help" env IAC_DOMAIN=77 "$bridge" --help &&
+  stdout_has iac-foxglove-bridge '--domain [A-Z]+=77 '
+check 2 "iac-foxglove-bridge --client-queue 0" "$bridge" --client-queue 0 &&
+  stderr_has iac-foxglove-bridge "^iac-foxglove-bridge: error: --client-queue"
+check 2 "iac-foxglove-bridge --host nowhere" "$bridge" --host nowhere &&
+  stderr_has iac-foxglove-bridge "^iac-foxglove-bridge: error: --host: 'nowhere'"
+
 # ---- iac-tool and each subcommand
 tool=$BIN/iac-tool
 help iac-tool "$tool"

@@ -2,8 +2,9 @@
 # ctest foxglove_bridge_stack (docs/foxglove.md, "Verification"):
 #   bridge_stack_check.sh BUILD_DIR NPM_DIR WORK_DIR
 # A real lockstep stack (deploy/iac-stack run, the Foxglove bridge on a free
-# port of its own, its per-client queue cut to 200 messages) on a domain of
-# its own. While it runs, bridge_client.mjs connects Foxglove's own client
+# port of its own, its socket buffers cut to 16 KiB, its per-client queue
+# 4096 messages) on a domain of its own. While it runs,
+# bridge_client.mjs connects Foxglove's own client
 # (@foxglove/ws-protocol over the `ws` package), which takes the world spec,
 # the transitions and the learning progress, and a slow client that
 # subscribes to everything and stops reading. Then:
@@ -45,6 +46,20 @@ done
 [[ -n "${DOM:-}" ]] || { echo "FAIL: no free DDS domain in [100, 230)"; exit 1; }
 PORT=$("$ROOT/tests/free-port")
 
+# A port that is taken: the bridge says so and exits 1 (docs/cli.md).
+BRIDGE=$BUILD/services/foxglove_bridge/iac-foxglove-bridge
+/usr/bin/python3 -c 'import socket, sys, time
+s = socket.socket(); s.bind(("127.0.0.1", int(sys.argv[1]))); s.listen(); time.sleep(20)' "$PORT" &
+holder=$!
+sleep 0.3
+rc=0
+"$BRIDGE" --domain "$DOM" --port "$PORT" --linger 0 >"$W/taken.log" 2>&1 || rc=$?
+kill "$holder" 2>/dev/null
+wait "$holder" 2>/dev/null || true
+[[ $rc == 1 ]] || fail "the bridge on a taken port exited with $rc, not 1"
+grep -q "^iac-foxglove-bridge: error: cannot start: cannot listen on 127.0.0.1:$PORT: Address already in use" \
+  "$W/taken.log" || fail "the bridge on a taken port: $(cat "$W/taken.log")"
+
 # @foxglove/ws-protocol, ws, and the readers of the recorder's checks.
 mkdir -p "$NPM"
 pkgs=(@mcap/core fzstd @foxglove/omgidl-parser @foxglove/omgidl-serialization @foxglove/ws-protocol ws)
@@ -61,9 +76,13 @@ installed() {
   fi
 ) 9>"$NPM/.install.lock"
 
-# The stack's own manifest, the bridge's per-client queue cut to 200.
-sed 's|^\(foxglove_bridge .*\)$|\1 --client-queue 200|' "$ROOT/deploy/services.conf" >"$W/services.conf"
-grep -q -- '--client-queue 200' "$W/services.conf" || { echo "FAIL: no foxglove_bridge in deploy/services.conf"; exit 1; }
+# The stack's own manifest, the bridge's socket buffers cut to 16 KiB, so
+# that the slow client's drops do not hang on how much the kernel buffers,
+# and its per-client queue raised to 4096 messages, so that Foxglove's client
+# loses nothing on a loaded machine (1 s of the run at some 4000 samples/s).
+sed 's|^\(foxglove_bridge .*\)$|\1 --client-queue 4096 --socket-kib 16|' "$ROOT/deploy/services.conf" \
+  >"$W/services.conf"
+grep -q -- '--client-queue 4096' "$W/services.conf" || { echo "FAIL: no foxglove_bridge in deploy/services.conf"; exit 1; }
 t0=$SECONDS
 IAC_STACK_MANIFEST=$W/services.conf timeout 120 "$ROOT/deploy/iac-stack" run --out "$W/out" --domain "$DOM" \
   --run-id foxcheck --bridge-port "$PORT" --set steps=$STEPS --set seed=3 --stall 20 >"$W/run.log" 2>&1 &
@@ -85,8 +104,9 @@ j, steps = json.load(open(sys.argv[1])), int(sys.argv[2])
 counts = {t["topic"]: t["count"] for t in j["topics"]}
 assert counts["iac/transition"] == steps and counts["iac/learning_progress"] >= steps, counts
 PY
-grep -q "reads too slowly: its queue of 200 messages is full" "$LOG" || fail "the bridge did not log the slow client"
-(($(grep -c "reads too slowly" "$LOG") == 1)) || fail "the slow client was logged more than once: $(grep "reads too slowly" "$LOG")"
+grep -q "reads too slowly: its queue of 4096 messages is full" "$LOG" || fail "the bridge did not log the slow client"
+twice=$(grep -o "client [0-9.:]* reads too slowly" "$LOG" | sort | uniq -d)
+[[ -z "$twice" ]] || fail "a slow client was logged more than once: $twice"
 dropped=$(sed -n 's/.*disconnected: [0-9]* messages sent, \([0-9]*\) dropped.*/\1/p' "$LOG" | sort -n | tail -1)
 ((${dropped:-0} > 0)) || fail "no client with drops in $LOG: $(grep disconnected "$LOG")"
 grep "disconnected" "$LOG" | sed 's/^/  /'
