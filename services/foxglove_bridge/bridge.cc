@@ -25,9 +25,11 @@ std::uint64_t NowNs() {
 struct FoxgloveBridge::Topic {
   dds::RawTopic raw;
   std::uint32_t channel = 0;
-  bool latch = false;  // the latched profile: late subscribers get the history
+  bool latch = false;      // the latched profile: late subscribers get the history
+  bool on_demand = false;  // read only while a client subscribes
+  dds::Qos qos;            // of its reader
   std::unique_ptr<dds::RawTopicEntity> entity;
-  std::unique_ptr<dds::RawReader> reader;
+  std::unique_ptr<dds::RawReader> reader;  // null while no client wants it
 };
 
 std::vector<foxglove::Channel> StackChannels() {
@@ -61,12 +63,12 @@ FoxgloveBridge::FoxgloveBridge(const dds::ServiceOptions& opts, const Experiment
     t->raw = rt;
     t->channel = ++channel;
     t->latch = *rt.id == dds::TopicId::kWorldSpec || *rt.id == dds::TopicId::kRegionSplit;
-    dds::Qos rq = dds::TopicQos(*rt.id);
-    if (bo_.best_effort) rq.BestEffort();
-    rq.UserData(reader_tag_);
+    t->on_demand = !t->latch && *rt.id != dds::TopicId::kServiceStatus;
+    t->qos = dds::TopicQos(*rt.id);
+    if (bo_.best_effort) t->qos.BestEffort();
+    t->qos.UserData(reader_tag_);
     t->entity = std::make_unique<dds::RawTopicEntity>(participant_, rt, dds::TopicQos(*rt.id));
-    t->reader = std::make_unique<dds::RawReader>(participant_, *t->entity, rq);
-    waitset_.Attach(t->reader->condition(), 1);
+    if (!t->on_demand) OpenReader(*t);
     topics_.push_back(std::move(t));
   }
   foxglove::ServerOptions so = bo_.server;
@@ -87,7 +89,29 @@ FoxgloveBridge::~FoxgloveBridge() {
                c.connections, c.dropped, c.slow_clients);
 }
 
+void FoxgloveBridge::OpenReader(Topic& t) {
+  t.reader = std::make_unique<dds::RawReader>(participant_, *t.entity, t.qos);
+  waitset_.Attach(t.reader->condition(), 1);
+  if (t.on_demand) spdlog::info("reading {}: a client subscribed to it", t.raw.name);
+}
+
+void FoxgloveBridge::CloseReader(Topic& t) {
+  dds_waitset_detach(waitset_.get(), t.reader->condition());
+  t.reader.reset();
+  spdlog::info("no longer reading {}: no client subscribes to it", t.raw.name);
+}
+
+void FoxgloveBridge::UpdateReaders() {
+  const std::set<std::uint32_t> wanted = server_->SubscribedChannels();
+  for (auto& t : topics_) {
+    const bool want = !t->on_demand || wanted.count(t->channel) != 0;
+    if (want && !t->reader) OpenReader(*t);
+    if (!want && t->reader) CloseReader(*t);
+  }
+}
+
 void FoxgloveBridge::Poll() {
+  UpdateReaders();
   bool data = false;
   for (auto& t : topics_) data = TakeTopic(*t) || data;
   const auto now = std::chrono::steady_clock::now();
@@ -99,6 +123,7 @@ void FoxgloveBridge::Poll() {
 }
 
 bool FoxgloveBridge::TakeTopic(Topic& t) {
+  if (!t.reader) return false;
   const bool status = *t.raw.id == dds::TopicId::kServiceStatus;
   bool data = false;
   const std::uint64_t recv = NowNs();  // every sample of one take was received by then

@@ -5,7 +5,10 @@
 // (StackRecordingIdl), and each sample goes out as DDS carried it
 // (dds_takecdr: the encapsulation header and the XCDR2 stream), never
 // re-serialized. It is no role of --stack: no writer waits for its readers,
-// and a slow client only loses its own oldest messages (ws_server.h). It is
+// and a slow client only loses its own oldest messages (ws_server.h). It
+// reads a stream or state topic only while a client subscribes to it (the
+// latched topics and ServiceStatus always), so that with no client it costs
+// the run nothing but its heartbeats. It is
 // done once every role of the stack reports done and the topics have been
 // quiet for 300 ms, or on SIGINT/SIGTERM.
 #pragma once
@@ -48,6 +51,11 @@ class FoxgloveBridge final : public dds::Service {
 
  private:
   struct Topic;
+  // Opens the readers of the topics a client subscribes to (and those read
+  // always), closes the others' readers.
+  void UpdateReaders();
+  void OpenReader(Topic& t);
+  void CloseReader(Topic& t);
   // Takes every sample of `t` into the server; true if one was a data
   // sample (not ServiceStatus).
   bool TakeTopic(Topic& t);

@@ -313,6 +313,15 @@ void FoxgloveServer::Publish(std::uint32_t channel, std::uint64_t recv_ns, const
   }
 }
 
+std::set<std::uint32_t> FoxgloveServer::SubscribedChannels() const {
+  std::lock_guard<std::mutex> lock(impl_->mu);
+  std::set<std::uint32_t> out;
+  for (const auto& [h, c] : impl_->clients) {
+    for (const auto& [channel, sub] : c.sub_of_channel) out.insert(channel);
+  }
+  return out;
+}
+
 ServerCounts FoxgloveServer::counts() const {
   std::lock_guard<std::mutex> lock(impl_->mu);
   return impl_->counts;

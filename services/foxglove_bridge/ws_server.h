@@ -13,6 +13,7 @@
 #include <cstdint>
 #include <map>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -59,6 +60,8 @@ class FoxgloveServer {
   void Publish(std::uint32_t channel, std::uint64_t recv_ns, const std::uint8_t* data,
                std::size_t size, bool latch = false);
   ServerCounts counts() const;
+  // The channels at least one client subscribes to now. Thread-safe.
+  std::set<std::uint32_t> SubscribedChannels() const;
 
  private:
   struct Impl;

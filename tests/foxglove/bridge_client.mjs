@@ -14,7 +14,8 @@
 //     the recording's own schema; every message the bytes the recording holds
 //     for its step (and region), decoded by @foxglove/omgidl-serialization's
 //     MessageReader with the advertised schema to what `iac-tool cat` prints;
-//     the transitions' steps consecutive, each with its learning progress;
+//     the transitions' steps consecutive, each with its learning progress
+//     (from the first one that has it);
 //     and every topic path of the Foxglove layout an advertised channel.
 // Exit 1 on any failure, naming it.
 import { createRequire } from "node:module";
@@ -180,8 +181,13 @@ function checkSteps(steps, fail) {
   for (let i = 1; i < t.length; i++) {
     if (t[i] !== t[i - 1] + 1) { fail(`transition steps not consecutive: ${t[i - 1]} then ${t[i]}`); break; }
   }
+  // The bridge opens its readers of both topics when the client subscribes,
+  // which the writers match a moment apart: from the first step with both on,
+  // every step has its progress.
   const progress = new Set(steps["iac/learning_progress"]);
-  const missing = t.slice(0, -1).filter((s) => !progress.has(s));
+  const from = t.findIndex((s) => progress.has(s));
+  if (from < 0 || from > 100) fail(`the learning progress of the transitions' steps begins at index ${from}`);
+  const missing = t.slice(Math.max(from, 0), -1).filter((s) => !progress.has(s));
   if (missing.length) fail(`${missing.length} transition steps without their learning progress, e.g. ${missing[0]}`);
   if (steps["iac/world_spec"].length !== 1) fail(`${steps["iac/world_spec"].length} world specs, want 1 (latched)`);
   return t.length ? `steps ${t[0]}..${t[t.length - 1]}` : "no step";

@@ -104,6 +104,9 @@ j, steps = json.load(open(sys.argv[1])), int(sys.argv[2])
 counts = {t["topic"]: t["count"] for t in j["topics"]}
 assert counts["iac/transition"] == steps and counts["iac/learning_progress"] >= steps, counts
 PY
+# It reads a stream only once a client subscribes (none before: the run's
+# first step came before any client).
+grep -q "reading iac/transition: a client subscribed to it" "$LOG" || fail "the bridge never read iac/transition"
 grep -q "reads too slowly: its queue of 4096 messages is full" "$LOG" || fail "the bridge did not log the slow client"
 twice=$(grep -o "client [0-9.:]* reads too slowly" "$LOG" | sort | uniq -d)
 [[ -z "$twice" ]] || fail "a slow client was logged more than once: $twice"
