@@ -215,6 +215,12 @@ function checkLayout(file, out, fail) {
   const walk = (n) => (typeof n === "string" ? leaves.push(n) : (walk(n.first), walk(n.second)));
   walk(layout.layout);
   for (const id of leaves) if (!layout.configById[id]) fail(`${file}: panel ${id} of the layout has no config`);
+  // Panel ids are TYPE!suffix, of Foxglove's panel types; a Plot's paths are {value} items.
+  for (const [id, cfg] of Object.entries(layout.configById)) {
+    if (!/^(Plot|RawMessages|StateTransitions|Table)![A-Za-z0-9_]+$/.test(id)) fail(`${file}: panel id ${id}`);
+    if (id.startsWith("Plot!") && !(cfg.paths?.length && cfg.paths.every((p) => typeof p.value === "string"))) fail(`${file}: ${id} has no paths`);
+    if (id.startsWith("RawMessages!") && typeof cfg.topicPath !== "string") fail(`${file}: ${id} has no topicPath`);
+  }
   const advertised = new Set(out.channels.map((c) => c.topic));
   const named = layoutTopics(layout);
   for (const [id, topic] of named) if (!advertised.has(topic)) fail(`${file}: panel ${id} names ${topic}, not a channel of the bridge`);
