@@ -114,6 +114,9 @@ void FoxgloveBridge::Poll() {
   UpdateReaders();
   bool data = false;
   for (auto& t : topics_) data = TakeTopic(*t) || data;
+  const std::uint64_t sent = server_->counts().sent;  // ServiceStatus.published
+  CountPublished(sent - sent_);
+  sent_ = sent;
   const auto now = std::chrono::steady_clock::now();
   if (data) last_sample_ = now;
   if (state() == dds::State::kReady && data_samples_ > 0) SetState(dds::State::kRunning);

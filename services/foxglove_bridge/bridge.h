@@ -74,6 +74,7 @@ class FoxgloveBridge final : public dds::Service {
   std::map<std::string, Heard> services_;  // by instance name
   std::chrono::steady_clock::time_point last_sample_;
   std::uint64_t data_samples_ = 0;
+  std::uint64_t sent_ = 0;  // messages sent to clients, as counted in `published`
   std::unique_ptr<foxglove::FoxgloveServer> server_;  // last: stopped first
 };
 

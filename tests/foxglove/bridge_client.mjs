@@ -16,7 +16,8 @@
 //     MessageReader with the advertised schema to what `iac-tool cat` prints;
 //     the transitions' steps consecutive, each with its learning progress
 //     (from the first one that has it);
-//     and every topic path of the Foxglove layout an advertised channel.
+//     and every message path of the Foxglove layout a channel the bridge
+//     advertises, its filter and field members of the channel's type.
 // Exit 1 on any failure, naming it.
 import { createRequire } from "node:module";
 import { readFileSync, writeFileSync } from "node:fs";
@@ -193,22 +194,36 @@ function checkSteps(steps, fail) {
   return t.length ? `steps ${t[0]}..${t[t.length - 1]}` : "no step";
 }
 
-// Every topic path a panel of the layout names (Plot paths, RawMessages
-// topicPath, StateTransitions paths), with the panel.
-function layoutTopics(layout) {
+// Every message path a panel of the layout names (Plot paths, RawMessages
+// topicPath), taken apart: [panel, topic, the fields its filter and its
+// path name]. Message path syntax: TOPIC{field==value}.field
+function layoutPaths(layout) {
   const out = [];
-  const topicOfPath = (p) => (p.startsWith('"') ? p.slice(1, p.indexOf('"', 1)) : p.match(/^[A-Za-z0-9_/]+/)[0]);
+  const parse = (p) => {
+    const m = p.match(/^([A-Za-z0-9_/]+)(?:\{([A-Za-z0-9_]+)==[^}]*\})?(?:\.([A-Za-z0-9_]+))?$/);
+    return m ? [m[1], [m[2], m[3]].filter(Boolean)] : [p, ["(not a message path this check reads)"]];
+  };
   for (const [id, cfg] of Object.entries(layout.configById)) {
-    for (const p of cfg.paths ?? []) out.push([id, topicOfPath(p.value)]);
-    if (cfg.topicPath) out.push([id, topicOfPath(cfg.topicPath)]);
-    if (cfg.xAxisPath?.value) out.push([id, topicOfPath(cfg.xAxisPath.value)]);
+    for (const p of cfg.paths ?? []) out.push([id, ...parse(p.value)]);
+    if (cfg.topicPath) out.push([id, ...parse(cfg.topicPath)]);
+  }
+  return out;
+}
+
+// The member names of each channel's type, from its advertised schema.
+function fieldsOf(require, channels) {
+  const { parseIDL } = require("@foxglove/omgidl-parser");
+  const out = new Map();
+  for (const c of channels) {
+    const def = parseIDL(c.schema).find((d) => d.name === c.schemaName);
+    out.set(c.topic, new Set(def.definitions.filter((f) => !f.isConstant).map((f) => f.name)));
   }
   return out;
 }
 
 // The layout's shape (Foxglove's layout JSON: configById, the mosaic tree
 // `layout` of panel ids) and its topics.
-function checkLayout(file, out, fail) {
+function checkLayout(require, file, out, fail) {
   const layout = JSON.parse(readFileSync(file, "utf8"));
   if (typeof layout.configById !== "object" || !layout.layout) { fail(`${file}: no configById or layout`); return 0; }
   const leaves = [];
@@ -221,9 +236,12 @@ function checkLayout(file, out, fail) {
     if (id.startsWith("Plot!") && !(cfg.paths?.length && cfg.paths.every((p) => typeof p.value === "string"))) fail(`${file}: ${id} has no paths`);
     if (id.startsWith("RawMessages!") && typeof cfg.topicPath !== "string") fail(`${file}: ${id} has no topicPath`);
   }
-  const advertised = new Set(out.channels.map((c) => c.topic));
-  const named = layoutTopics(layout);
-  for (const [id, topic] of named) if (!advertised.has(topic)) fail(`${file}: panel ${id} names ${topic}, not a channel of the bridge`);
+  const fields = fieldsOf(require, out.channels);
+  const named = layoutPaths(layout);
+  for (const [id, topic, names] of named) {
+    if (!fields.has(topic)) { fail(`${file}: panel ${id} names ${topic}, not a channel of the bridge`); continue; }
+    for (const f of names) if (!fields.get(topic).has(f)) fail(`${file}: panel ${id}: ${topic} has no field ${f}`);
+  }
   if (!named.length) fail(`${file}: no panel names a topic`);
   return leaves.length;
 }
@@ -240,11 +258,11 @@ function compare(npmDir, outFile, rec, catFile, topicsMd, layoutFile) {
   if (topics.length < 10) fail(`only ${topics.length} topics read from ${topicsMd}`);
   checkChannels(out, topics, schemaOf, fail);
   const range = checkSteps(checkMessages(require, out, byKey, fail), fail);
-  const panels = checkLayout(layoutFile, out, fail);
+  const panels = checkLayout(require, layoutFile, out, fail);
   if (failures) process.exit(1);
   console.log(`ok: ${out.channels.length} channels (every topic of docs/topics.md, cdr/omgidl, the recording's schemas); ` +
     `${out.messages.length} live messages (${range}) byte for byte the recording's and decoded as iac-tool cat; ` +
-    `the layout's ${panels} panels name advertised channels only`);
+    `the layout's ${panels} panels name advertised channels and their fields only`);
 }
 
 const [mode, ...args] = process.argv.slice(2);
