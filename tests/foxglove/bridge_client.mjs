@@ -4,8 +4,10 @@
 //     connects two clients to URL while the stack runs: one through
 //     @foxglove/ws-protocol's FoxgloveClient (Foxglove's own client), which
 //     subscribes to iac/world_spec, iac/transition and iac/learning_progress
-//     and keeps every message; and a slow one (the `ws` package) that
-//     subscribes to every channel and then stops reading. Writes what it got
+//     (and to a channel that does not exist: a status error) and keeps every
+//     message; and a slow one (the `ws` package) that subscribes to every
+//     channel, stops reading, and a second later unsubscribes from
+//     iac/region_stats. Writes what it got
 //     to OUT.json once the bridge closes the connection (the run is over) or
 //     after SECONDS.
 //   node bridge_client.mjs compare NPM_DIR OUT.json REC.mcap CAT.jsonl TOPICS.md LAYOUT.json
@@ -61,6 +63,10 @@ function slowClient(ws, out) {
     out.slow.subscribed = subscriptions.length;
     out.slow.paused = true;
     ws.pause();
+    // A second later it gives up iac/region_stats, which no one else reads:
+    // the bridge then closes that reader.
+    const stats = m.channels.findIndex((c) => c.topic === "iac/region_stats");
+    setTimeout(() => ws.send(JSON.stringify({ op: "unsubscribe", subscriptionIds: [stats] })), 1000);
   });
 }
 
@@ -74,6 +80,7 @@ function foxgloveClient(FoxgloveClient, ws, out) {
   client.on("advertise", (channels) => {
     out.channels.push(...channels);
     for (const c of channels) if (LIVE_TOPICS.includes(c.topic)) topicOf.set(client.subscribe(c.id), c.topic);
+    client.subscribe(999);  // no such channel: a status error comes back
   });
   client.on("message", ({ subscriptionId, timestamp, data }) => {
     const bytes = Buffer.from(data.buffer, data.byteOffset, data.byteLength);
@@ -253,6 +260,8 @@ function compare(npmDir, outFile, rec, catFile, topicsMd, layoutFile) {
   const fail = (what) => { if (++failures < 20) console.error(`FAIL: ${what}`); };
   if (out.end !== "closed by the bridge") fail(`the live client ended by ${out.end}`);
   if (out.errors.length) fail(`client errors: ${out.errors.slice(0, 3)}`);
+  const refusal = out.statuses.find((m) => m.level === 2 && /no channel 999/.test(m.message));
+  if (!refusal || out.statuses.length !== 1) fail(`statuses ${JSON.stringify(out.statuses)}: want one error for channel 999`);
   const { byKey, schemaOf } = readRecording(require, rec, catFile);
   const topics = documentedTopics(topicsMd);
   if (topics.length < 10) fail(`only ${topics.length} topics read from ${topicsMd}`);

@@ -107,6 +107,9 @@ PY
 # It reads a stream only once a client subscribes (none before: the run's
 # first step came before any client).
 grep -q "reading iac/transition: a client subscribed to it" "$LOG" || fail "the bridge never read iac/transition"
+grep -q "no longer reading iac/region_stats: no client subscribes to it" "$LOG" ||
+  fail "the bridge kept reading iac/region_stats once its only client unsubscribed"
+grep -q "client [0-9.:]*: subscribe: no channel 999" "$LOG" || fail "the bridge did not log the bad subscription"
 grep -q "reads too slowly: its queue of 4096 messages is full" "$LOG" || fail "the bridge did not log the slow client"
 twice=$(grep -o "client [0-9.:]* reads too slowly" "$LOG" | sort | uniq -d)
 [[ -z "$twice" ]] || fail "a slow client was logged more than once: $twice"
