@@ -35,13 +35,17 @@ function requireFrom(npmDir) {
 }
 
 // Opens a WebSocket to `url` with the Foxglove subprotocol, retrying while
-// the bridge is not listening yet.
-async function connect(WebSocket, url, proto, deadline) {
+// the bridge is not listening yet. `attach(ws)` runs before the connection
+// opens, as Foxglove does it: the server's first messages come with the
+// handshake.
+async function connect(WebSocket, url, proto, deadline, attach) {
   for (;;) {
     const ws = new WebSocket(url, [proto]);
+    ws.on("error", () => {});
     const ok = await new Promise((resolve) => {
       ws.once("open", () => resolve(true));
       ws.once("error", () => resolve(false));
+      attach(ws);
     });
     if (ok) return ws;
     if (Date.now() > deadline) throw new Error(`cannot connect to ${url}`);
@@ -70,9 +74,11 @@ function slowClient(ws, out) {
   });
 }
 
-// Foxglove's client: keeps every message of LIVE_TOPICS; resolves on close.
+// Foxglove's client on `ws`: keeps every message of LIVE_TOPICS; `closed`
+// resolves once the connection is closed.
 function foxgloveClient(FoxgloveClient, ws, out) {
   const client = new FoxgloveClient({ ws });
+  out.errors = [];  // a failed attempt's, if any, are not the bridge's
   const topicOf = new Map();
   client.on("serverInfo", (m) => (out.serverInfo = m));
   client.on("status", (m) => out.statuses.push(m));
@@ -86,7 +92,7 @@ function foxgloveClient(FoxgloveClient, ws, out) {
     const bytes = Buffer.from(data.buffer, data.byteOffset, data.byteLength);
     out.messages.push({ topic: topicOf.get(subscriptionId), recv_ns: timestamp.toString(), hex: bytes.toString("hex") });
   });
-  return new Promise((resolve) => client.on("close", resolve));
+  out.closed = new Promise((resolve) => client.on("close", resolve));
 }
 
 async function live(npmDir, url, outFile, seconds) {
@@ -97,12 +103,12 @@ async function live(npmDir, url, outFile, seconds) {
   const deadline = Date.now() + seconds * 1000;
   const out = { channels: [], messages: [], statuses: [], errors: [], slow: { binary: 0, paused: false } };
   // The slow client first, so that it is subscribed before the bulk of the run.
-  const slow = await connect(WebSocket, url, proto, deadline);
-  slowClient(slow, out);
-  const closed = foxgloveClient(FoxgloveClient, await connect(WebSocket, url, proto, deadline), out);
+  const slow = await connect(WebSocket, url, proto, deadline, (ws) => slowClient(ws, out));
+  await connect(WebSocket, url, proto, deadline, (ws) => foxgloveClient(FoxgloveClient, ws, out));
   const timeout = new Promise((r) => setTimeout(() => r("timeout"), Math.max(0, deadline - Date.now())));
-  out.end = (await Promise.race([closed, timeout])) === "timeout" ? "timeout" : "closed by the bridge";
+  out.end = (await Promise.race([out.closed, timeout])) === "timeout" ? "timeout" : "closed by the bridge";
   slow.terminate();
+  delete out.closed;
   writeFileSync(outFile, JSON.stringify(out));
   console.log(`live: ${out.channels.length} channels, ${out.messages.length} messages; ${out.end}; ` +
     `the slow client took ${out.slow.binary} messages of ${out.slow.subscribed} channels before it stopped reading`);
@@ -260,6 +266,10 @@ function compare(npmDir, outFile, rec, catFile, topicsMd, layoutFile) {
   const fail = (what) => { if (++failures < 20) console.error(`FAIL: ${what}`); };
   if (out.end !== "closed by the bridge") fail(`the live client ended by ${out.end}`);
   if (out.errors.length) fail(`client errors: ${out.errors.slice(0, 3)}`);
+  const info = out.serverInfo ?? {};
+  if (info.name !== "iac-foxglove-bridge" || info.metadata?.run_id !== "foxcheck" || info.capabilities?.length !== 0) {
+    fail(`serverInfo ${JSON.stringify(info)}`);
+  }
   const refusal = out.statuses.find((m) => m.level === 2 && /no channel 999/.test(m.message));
   if (!refusal || out.statuses.length !== 1) fail(`statuses ${JSON.stringify(out.statuses)}: want one error for channel 999`);
   const { byKey, schemaOf } = readRecording(require, rec, catFile);
