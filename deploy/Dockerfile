@@ -16,7 +16,7 @@ FROM debian:bookworm AS build
 ARG JOBS=2
 # The executables the image holds: every binary of deploy/services.conf, and
 # iac-tool for the HEALTHCHECK (tests/deploy/container_check.py checks both).
-ARG TARGETS="iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-tool iac-run iac-dashboard"
+ARG TARGETS="iac-world-bridge iac-predictor iac-assessor iac-selector iac-recorder iac-tool iac-run iac-dashboard iac-foxglove-bridge"
 ENV DEBIAN_FRONTEND=noninteractive LANG=C.UTF-8
 
 # The packages first, in a layer of their own: it is rebuilt only when the

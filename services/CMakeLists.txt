@@ -58,3 +58,6 @@ add_custom_target(iac_dashboard_web ALL
                           ${CMAKE_CURRENT_BINARY_DIR}/dashboard-web
                   DEPENDS ${IAC_DASHBOARD_WEB})
 add_dependencies(iac-dashboard iac_dashboard_web)
+
+# The Foxglove WebSocket bridge, an observer of the run (docs/foxglove.md).
+add_subdirectory(foxglove_bridge)
