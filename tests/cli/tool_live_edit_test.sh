@@ -56,7 +56,7 @@ claim_domain EMPTY 1
 
 # ---- 1. list and hz while the stack runs
 "$ROOT/deploy/iac-stack" run --out "$W/out" --domain "$DOM" --run-id toolcheck --set steps="$STEPS" \
-  --set seed=5 >"$W/run.log" 2>&1 &
+  --set seed=5 --no-dashboard --no-bridge >"$W/run.log" 2>&1 &
 run=$!; pids+=("$run")
 for ((i = 0; i < 300; i++)); do
   grep -q 'state ready -> running' "$W/out/logs/world_bridge.log" 2>/dev/null && break

@@ -63,7 +63,7 @@ fi
 # The browser starts while the stack comes up and opens the page as soon as
 # the dashboard (started before the roles) answers.
 "$ROOT/deploy/iac-stack" up --out "$W/out" --domain "$DOM" --run-id dash --set steps="$STEPS" \
-  --set seed=4 --dashboard-port "$PORT" >"$W/up.log" 2>&1 &
+  --set seed=4 --dashboard-port "$PORT" --no-bridge >"$W/up.log" 2>&1 &
 up=$!
 node "$HERE/check_dashboard.mjs" "$NPM" live "http://127.0.0.1:$PORT/" "$TOOL" "$DOM" dash "$STEPS" \
   "${IAC_DASHBOARD_SCREENSHOT:-}" >"$W/live.json" 2>"$W/live.err" || fail "the live page: $(cat "$W/live.err")"

@@ -85,7 +85,7 @@ sed 's|^\(foxglove_bridge .*\)$|\1 --client-queue 4096 --socket-kib 16|' "$ROOT/
 grep -q -- '--client-queue 4096' "$W/services.conf" || { echo "FAIL: no foxglove_bridge in deploy/services.conf"; exit 1; }
 t0=$SECONDS
 IAC_STACK_MANIFEST=$W/services.conf timeout 120 "$ROOT/deploy/iac-stack" run --out "$W/out" --domain "$DOM" \
-  --run-id foxcheck --bridge-port "$PORT" --set steps=$STEPS --set seed=3 --stall 20 >"$W/run.log" 2>&1 &
+  --run-id foxcheck --bridge-port "$PORT" --no-dashboard --set steps=$STEPS --set seed=3 --stall 20 >"$W/run.log" 2>&1 &
 launcher=$!
 node "$HERE/bridge_client.mjs" live "$NPM" "ws://127.0.0.1:$PORT" "$W/live.json" 90 || fail "the live clients"
 rc=0

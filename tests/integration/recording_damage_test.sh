@@ -89,7 +89,7 @@ sed 's|^\(recorder .*\)$|\1 --compression none --chunk-kib 16 --flush-seconds 0.
   "$ROOT/deploy/services.conf" >"$work/services.conf"
 IAC_STACK_MANIFEST=$work/services.conf IAC_BUILD_DIR=$BUILD timeout 240 "$ROOT/deploy/iac-stack" run \
   --domain "$DOMAIN" --run-id "$run" --set steps=$steps --set seed=5 --out "$out" --stall 30 \
-  --grace 3 --no-dashboard >"$work/run.log" 2>&1 &
+  --grace 3 --no-dashboard --no-bridge >"$work/run.log" 2>&1 &
 launcher=$!
 rec=$out/$run.mcap
 

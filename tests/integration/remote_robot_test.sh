@@ -81,7 +81,7 @@ launch_stack_and_robot() {
   local i flags=() secure=()
   ((SECURE)) && secure=(--secure --pki "$work/pki")
   ip netns exec "$ns_stack" env IAC_BUILD_DIR="$(dirname "$BIN")" "$ROOT/deploy/iac-stack" run \
-    --robot external --dds-config "$work/stack.xml" --robot-timeout 40 --domain "$domain" \
+    --robot external --dds-config "$work/stack.xml" --robot-timeout 40 --no-dashboard --no-bridge --domain "$domain" \
     --run-id remote --set steps="$STEPS" --set seed="$SEED" --out "$work/stack" "${secure[@]}" \
     >"$work/launcher.log" 2>&1 &
   launcher_pid=$!

@@ -107,7 +107,7 @@ done
 echo "template built twice: ${SECONDS}s"
 # 3. --robot external: the launcher waits for the robot, which gets the flags it printed.
 common=(--set steps="$STEPS" --set seed="$SEED" --timeout 40)
-stack run --robot external --robot-timeout 40 --domain "${domains[0]}" --run-id sdk-ext \
+stack run --no-dashboard --no-bridge --robot external --robot-timeout 40 --domain "${domains[0]}" --run-id sdk-ext \
   --out "$work/ext" "${common[@]}" >"$work/ext.log" 2>&1 &
 stack_pid=$!
 for _ in $(seq 1 300); do
@@ -153,7 +153,7 @@ grep -q "a robot appeared on domain ${domains[0]}" "$work/ext.log" || fail "iac-
 
 echo "run --robot external: ${SECONDS}s"
 # 4. --robot PATH: the launcher starts the pkg-config-built robot itself.
-run path stack run --robot "$work/my-robot-pc" --domain "${domains[1]}" --run-id sdk-path \
+run path stack run --no-dashboard --no-bridge --robot "$work/my-robot-pc" --domain "${domains[1]}" --run-id sdk-path \
   --out "$work/path" "${common[@]}"
 grep -q "^# $work/my-robot-pc " "$work/path/logs/world_bridge.log" || fail "--robot PATH did not run $work/my-robot-pc"
 for d in ext path; do

@@ -21,7 +21,7 @@ fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/predictor-*.log; exit 1;
 rc_of() { cat "$work/stack/rc/$1" 2>/dev/null; }
 steps=20000
 "${STACK[@]}" up --predictors 2 --replicas "$R" --domain "$domain" --set steps=$steps \
-  --set regions.split_threshold=100 --out "$work/stack" --no-dashboard >"$work/up.log" 2>&1 ||
+  --set regions.split_threshold=100 --out "$work/stack" --no-dashboard --no-bridge >"$work/up.log" 2>&1 ||
   { cat "$work/up.log"; fail "the stack did not come up"; }
 sleep 0.5
 "${STACK[@]}" add predictor --out "$work/stack" >"$work/add.log" 2>&1 ||

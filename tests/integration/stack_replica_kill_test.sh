@@ -16,7 +16,7 @@ trap 'IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" down --out "$work/stack" --g
 fail() { echo "FAIL: $*"; tail -n 20 "$work/run.log"; exit 1; }
 
 IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" run --predictors 3 --replicas 2 --domain "$domain" \
-  --set steps=8000 --set regions.split_threshold=100 --out "$work/stack" --no-dashboard >"$work/run.log" 2>&1 &
+  --set steps=8000 --set regions.split_threshold=100 --out "$work/stack" --no-dashboard --no-bridge >"$work/run.log" 2>&1 &
 launcher=$!
 for _ in $(seq 1 300); do grep -q "every service came up" "$work/run.log" && break; sleep 0.1; done
 grep -q "every service came up" "$work/run.log" || fail "the stack did not come up"

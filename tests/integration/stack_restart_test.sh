@@ -40,7 +40,7 @@ fi
 read -r -a pauses < <(awk -v s="$SEED" 'BEGIN { srand(s + 1); for (i = 0; i < 5; i++) printf "%.2f ", 0.1 + rand() / 2 }')
 
 "${STACK[@]}" up "${up_args[@]}" --domain "$domain" --set steps=$steps --set regions.split_threshold=100 \
-  --out "$work/stack" --no-dashboard >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "the stack did not come up"; }
+  --out "$work/stack" --no-dashboard --no-bridge >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "the stack did not come up"; }
 for i in "${!kills[@]}"; do
   s=${kills[i]}
   sleep "${pauses[i]}"

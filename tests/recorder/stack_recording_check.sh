@@ -33,7 +33,7 @@ trap 'for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done' EXIT
 rm -rf "$W"; mkdir -p "$W"
 
 # ---- 1. the stack, recorded, and top while it runs
-"$ROOT/deploy/iac-stack" run --out "$W/out" --domain "$DOM" --run-id reccheck --set steps=$STEPS --set seed=3 --no-dashboard \
+"$ROOT/deploy/iac-stack" run --out "$W/out" --domain "$DOM" --run-id reccheck --set steps=$STEPS --set seed=3 --no-dashboard --no-bridge \
   >"$W/run.log" 2>&1 &
 run=$!; pids+=("$run")
 for ((i = 0; i < 150; i++)); do
