@@ -45,6 +45,7 @@ RUN rm -rf build build-* out \
       test -x "/stage/bin/$t" || { echo "Dockerfile: target $t built no executable" >&2; exit 1; }; \
     done \
  && deploy/runtime-packages /stage/bin/* > /stage/runtime-packages.txt \
+ && echo libjs-chart.js >> /stage/runtime-packages.txt \
  && install -m 0755 deploy/iac-healthcheck /stage/bin/ \
  && mkdir -p /stage/share/iac \
  && cp -r /var/tmp/iac-build/services/dashboard-web /stage/share/iac/dashboard \
@@ -57,8 +58,7 @@ ENV DEBIAN_FRONTEND=noninteractive LANG=C.UTF-8
 # Only the shared libraries' packages (no -dev package, no compiler).
 COPY --from=build /stage/runtime-packages.txt /tmp/runtime-packages.txt
 RUN apt-get update \
- && (cat /tmp/runtime-packages.txt; echo libjs-chart.js) \
-    | xargs apt-get install -y --no-install-recommends \
+ && xargs apt-get install -y --no-install-recommends < /tmp/runtime-packages.txt \
  && rm -rf /var/lib/apt/lists/* /tmp/runtime-packages.txt
 
 # The user the services run as, and the recordings folder it writes (a new
@@ -71,7 +71,8 @@ RUN groupadd --system --gid 10001 iac \
 
 COPY --from=build /stage/bin/ /usr/local/bin/
 # The dashboard's page, where iac-dashboard looks for it (../share/iac/dashboard);
-# Chart.js comes from Debian's libjs-chart.js, installed above.
+# Chart.js comes from Debian's libjs-chart.js, added to the runtime packages
+# in the build stage (runtime-packages finds shared libraries only).
 COPY --from=build /stage/share/ /usr/local/share/
 # Only loopback: the stack runs with host networking and this XML
 # (deploy/cyclonedds-loopback.xml), never with Cyclone's default of eth0. The

@@ -42,6 +42,8 @@ std::optional<std::uint64_t> RecordedStep(const mcap::MessageView& v) {
         return s.as<iac_msgs_ServiceStatus>().step;
       case dds::TopicId::kRegionHandover:
         return s.as<iac_msgs_RegionHandover>().step;
+      case dds::TopicId::kPredictorMembership:
+        return s.as<iac_msgs_PredictorMembership>().step;
     }
   } catch (const dds::CdrError&) {
   }

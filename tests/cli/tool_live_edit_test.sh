@@ -149,7 +149,7 @@ PY
 import json, sys
 j = json.load(open('$W/steps-info.json'))
 c = {t['topic']: t['count'] for t in j['topics']}
-assert c['iac/transition'] == $B - $A + 1 and c['iac/world_spec'] == 0 and len(c) == 10, c
+assert c['iac/transition'] == $B - $A + 1 and c['iac/world_spec'] == 0 and len(c) == 11, c
 " || fail "info of the filtered file: $(head -c 1500 "$W/steps-info.json")"
 "$TOOL" filter "$REC" -o "$W/one.mcap" --topic iac/transition --topic iac/world_spec >/dev/null
 "$TOOL" cat "$W/one.mcap" >"$W/one.jsonl"

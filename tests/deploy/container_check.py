@@ -223,7 +223,7 @@ def self_test(root, tmp):
         errs = check_dockerfile(variant, binaries, script)
         print(f"{'caught' if errs else 'MISSED'}: {what}" + (f" ({'; '.join(errs)})" if errs else ""))
         failed += not errs
-    errs = check_dockerfile(text, binaries + ["iac-dashboard"], script)
+    errs = check_dockerfile(text, binaries + ["iac-not-built"], script)
     print(f"{'caught' if errs else 'MISSED'}: a service of services.conf not built"
           + (f" ({errs[0]})" if errs else ""))
     failed += not errs

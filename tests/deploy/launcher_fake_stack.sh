@@ -243,7 +243,7 @@ IAC_BRIDGE_PORT=9877 "$STACK" up --out "$OUT" --dry-run >"$TMP/dry.log" 2>&1
 check "IAC_BRIDGE_PORT reaches the bridge" bridge_on 9877
 "$STACK" up --out "$OUT" --dry-run --no-bridge >"$TMP/dry.log" 2>&1
 check "--no-bridge starts no bridge" test "$(grep -c iac-foxglove-bridge "$TMP/dry.log")" = 0
-check "--no-bridge starts the five" test "$(grep -c '^CYCLONEDDS_URI=' "$TMP/dry.log")" = 5
+check "--no-bridge starts the six" test "$(grep -c '^CYCLONEDDS_URI=' "$TMP/dry.log")" = 6
 "$STACK" up --out "$OUT" --dry-run --bridge-port 70000 >"$TMP/dry.log" 2>&1 && fail "--bridge-port 70000 accepted"
 check "--bridge-port 70000 is refused" grep -q -- '--bridge-port (or IAC_BRIDGE_PORT) must be a TCP port' "$TMP/dry.log"
 

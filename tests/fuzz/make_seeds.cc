@@ -78,6 +78,7 @@ struct Samples {
   iac_msgs_RegionStats stats{};
   iac_msgs_LearningProgress progress{};
   iac_msgs_ServiceStatus status{};
+  iac_msgs_PredictorMembership membership{};
 
   Samples();
 };
@@ -104,6 +105,7 @@ Samples::Samples() {
             dds::Str(message),
             dds::Str(peer),
             3};
+  membership = {dds::Str(run), 2, 4, 1, 3, 3, 7, 0};
   all = {{TopicId::kWorldSpec, {"toy", &toy_spec.get()}},
          {TopicId::kWorldSpec, {"playground", &play_spec.get()}},
          {TopicId::kSensorState, {"", &sensor}},
@@ -113,7 +115,8 @@ Samples::Samples() {
          {TopicId::kRegionSplit, {"", &split}},
          {TopicId::kRegionStats, {"", &stats}},
          {TopicId::kLearningProgress, {"", &progress}},
-         {TopicId::kServiceStatus, {"", &status}}};
+         {TopicId::kServiceStatus, {"", &status}},
+         {TopicId::kPredictorMembership, {"", &membership}}};
 }
 
 const dds::RawTopic& TopicOf(TopicId id) {

@@ -53,7 +53,7 @@ const readable = {
   read: async (offset, length) => bytes.subarray(Number(offset), Number(offset + length)),
 };
 const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
-check(reader.schemasById.size === 10, `${reader.schemasById.size} schemas, want 10 (one per stack topic)`);
+check(reader.schemasById.size === 11, `${reader.schemasById.size} schemas, want 11 (one per stack topic)`);
 // The schema is idl/iac.idl plus, right before each of WorldSpec's three
 // sequences of structs, its DHEADER member (common/dds/recording_idl.h).
 const dheader = /^[ \t]*uint32 (\w+)_dheader;.*\n(?=[ \t]*sequence<\w+> \1;)/gm;
