@@ -33,6 +33,16 @@ install_deps() {
   fi
 }
 
+# ccache, when installed (deploy/debian-packages.txt lists it), keeps compiled
+# objects between builds and between clones of the tree: paths under the tree
+# are hashed relative to it (a define that holds a path still misses).
+ccache_args() {
+  CCACHE=()
+  command -v ccache >/dev/null || return 0
+  export CCACHE_BASEDIR=$ROOT CCACHE_NOHASHDIR=1
+  CCACHE=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
+}
+
 # build DIR [--target T] [cmake args...]
 build() {
   local dir=$1
@@ -42,8 +52,9 @@ build() {
     target=(--target "$2")
     shift 2
   fi
+  ccache_args  # after install_deps, which installs it
   if [[ ! -f "$dir/build.ninja" ]]; then
-    cmake -S . -B "$dir" -G Ninja "$@"
+    cmake -S . -B "$dir" -G Ninja "${CCACHE[@]}" "$@"
   fi
   cmake --build "$dir" -j "$JOBS" "${target[@]}"
 }
