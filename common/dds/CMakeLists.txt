@@ -18,5 +18,5 @@ target_compile_definitions(iac_service PRIVATE
 file(READ ${PROJECT_SOURCE_DIR}/idl/iac.idl IAC_STACK_IDL_TEXT)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/idl/iac.idl)
 configure_file(raw_idl.cc.in ${CMAKE_CURRENT_BINARY_DIR}/raw_idl.cc @ONLY)
-add_library(iac_dds_raw raw.cc recording_idl.cc ${CMAKE_CURRENT_BINARY_DIR}/raw_idl.cc)
+add_library(iac_dds_raw raw.cc recording_idl.cc stack_end.cc ${CMAKE_CURRENT_BINARY_DIR}/raw_idl.cc)
 target_link_libraries(iac_dds_raw PUBLIC iac_dds PRIVATE iac_warnings)

@@ -10,7 +10,6 @@
 namespace iac::svc {
 namespace {
 // How long a service may send no status before it counts as gone.
-constexpr auto kGone = std::chrono::seconds(2);
 // How long the topics must be quiet, once the stack is done, before the
 // bridge is done too (the last samples may trail the last status).
 constexpr auto kQuiet = std::chrono::milliseconds(300);
@@ -144,34 +143,14 @@ bool FoxgloveBridge::TakeTopic(Topic& t) {
   return data;
 }
 
-void FoxgloveBridge::NoteStatus(const Topic& t, std::span<const std::uint8_t> bytes) {
-  try {
-    dds::DecodedSample s(t.raw.desc, bytes);
-    const auto& m = s.as<iac_msgs_ServiceStatus>();
-    if (dds::View(m.run_id) == run_id_) {
-      services_[std::string(dds::View(m.service))] = {dds::RoleOf(m), dds::StateOf(m),
-                                                      std::chrono::steady_clock::now()};
-    }
-  } catch (const dds::CdrError& e) {
-    spdlog::warn("an undecodable ServiceStatus: {}", e.what());
-  }
+void FoxgloveBridge::NoteStatus(const Topic&, std::span<const std::uint8_t> bytes) {
+  end_.Note(bytes, run_id_, std::chrono::steady_clock::now());
 }
 
 bool FoxgloveBridge::StackDone() const {
-  const auto now = std::chrono::steady_clock::now();
-  for (const dds::Role role : stack()) {
-    bool done = false;
-    for (const auto& [name, h] : services_) {
-      if (h.role != role) continue;
-      if (h.state == dds::State::kDone) {
-        done = true;
-      } else if (now - h.at < kGone) {
-        return false;
-      }
-    }
-    if (!done) return false;
-  }
-  return true;
+  // A role is done once an instance of it is done and every other one is
+  // done too or gone (a predictor replica that died, docs/distribution.md).
+  return end_.Done(stack(), std::chrono::steady_clock::now());
 }
 
 }  // namespace iac::svc

@@ -22,6 +22,7 @@
 
 #include "common/dds/raw.h"
 #include "common/dds/service.h"
+#include "common/dds/stack_end.h"
 #include "services/foxglove_bridge/protocol.h"
 #include "services/foxglove_bridge/ws_server.h"
 
@@ -64,14 +65,9 @@ class FoxgloveBridge final : public dds::Service {
   // it is done or has gone silent.
   bool StackDone() const;
 
-  struct Heard {
-    dds::Role role;
-    dds::State state;
-    std::chrono::steady_clock::time_point at;
-  };
   BridgeOptions bo_;
   std::vector<std::unique_ptr<Topic>> topics_;
-  std::map<std::string, Heard> services_;  // by instance name
+  dds::StackEnd end_{std::chrono::seconds(2)};  // the services' heartbeats
   std::chrono::steady_clock::time_point last_sample_;
   std::uint64_t data_samples_ = 0;
   std::uint64_t sent_ = 0;  // messages sent to clients, as counted in `published`

@@ -33,6 +33,7 @@
 
 #include "common/dds/raw.h"
 #include "common/dds/service.h"
+#include "common/dds/stack_end.h"
 #include "common/mcap/writer.h"
 #include "services/recorder/space_reserve.h"
 
@@ -170,12 +171,7 @@ class Recorder final : public dds::Service {
   std::vector<std::unique_ptr<Topic>> topics_;
   std::map<dds_instance_handle_t, std::uint32_t> writer_ids_;  // receive thread
   std::uint32_t next_writer_ = 0;
-  struct Heard {
-    dds::Role role;
-    dds::State state;
-    std::chrono::steady_clock::time_point at;  // its last status
-  };
-  std::map<std::string, Heard> services_;  // by instance name
+  dds::StackEnd end_{std::chrono::seconds(2)};  // the services' heartbeats
   std::chrono::steady_clock::time_point last_sample_;
   std::uint64_t sensor_states_ = 0;  // data samples (all but ServiceStatus)
   std::uint64_t received_ = 0;
