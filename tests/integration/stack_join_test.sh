@@ -12,6 +12,8 @@
 set -uo pipefail
 BUILD=$1 R=${2:-1} MODE=${3:-}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# shellcheck source=equal_to_iac_run.sh
+source "$ROOT/tests/integration/equal_to_iac_run.sh"
 STACK=("$ROOT/deploy/iac-stack")
 work=$(mktemp -d)
 domain=$((60 + $$ % 40))
@@ -48,14 +50,7 @@ grep -q "left before step [0-9]* (change 2): handed [1-9][0-9]* regions" "$work/
   fail "predictor-1 did not hand regions over"
 kept=$(grep -o "keeps [0-9]* exemplars" "$work/stack/logs/predictor-3.log" | tail -1 | grep -o "[0-9]*")
 ((${kept:-0} > 0)) || fail "predictor-3 learnt in no region of its own"
-rec=$(ls "$work"/stack/*.mcap)
-"$BUILD/services/iac-tool" export "$rec" --runner-layout "$work/export" >/dev/null 2>&1 || fail "export"
-"$BUILD/services/runner/iac-run" --config "$work/stack/experiment.json" --out "$work/ref" -q \
-  >/dev/null 2>&1 || fail "iac-run"
-for f in trace.csv splits.csv; do
-  cmp -s "$work/export/$f" "$work/ref/$f" ||
-    fail "$f differs from iac-run's: $(diff "$work/export/$f" "$work/ref/$f" | head -4)"
-done
+expect_equal_to_iac_run "$BUILD" "$work/stack" "$work"
 echo "ok: $steps steps, R = $R, predictor-3 joined and predictor-1 left, equal to iac-run; predictor-3 keeps $kept exemplars"
 grep -ho "left before step .*" "$work/stack/logs/predictor-1.log" | sed 's/^/  predictor-1 /'
 exit 0

@@ -8,6 +8,8 @@
 set -uo pipefail
 BUILD=$1 SEED=${2:-7}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# shellcheck source=equal_to_iac_run.sh
+source "$ROOT/tests/integration/equal_to_iac_run.sh"
 # The stack's Foxglove bridge on a port of its own (tests run in parallel).
 export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 work=$(mktemp -d)
@@ -29,11 +31,5 @@ echo "seed $SEED: predictor-1 killed"
 for _ in $(seq 1 600); do kill -0 "$launcher" 2>/dev/null || break; sleep 0.1; done
 wait "$launcher" || fail "iac-stack run exited with $?"
 grep -q "predictor-1 ended during the run.*live on" "$work/run.log" || fail "the launcher did not say predictor-1 was lost"
-rec=$(ls "$work"/stack/*.mcap)
-"$BUILD/services/iac-tool" export "$rec" --runner-layout "$work/export" >/dev/null 2>&1 || fail "export"
-"$BUILD/services/runner/iac-run" --config "$work/stack/experiment.json" --out "$work/ref" -q >/dev/null 2>&1 ||
-  fail "iac-run"
-for f in trace.csv splits.csv; do
-  cmp -s "$work/export/$f" "$work/ref/$f" || fail "$f differs from iac-run's: $(diff "$work/export/$f" "$work/ref/$f" | head -4)"
-done
+expect_equal_to_iac_run "$BUILD" "$work/stack" "$work"
 echo "ok: 8000 steps with predictor-1 killed equal iac-run ($(wc -l <"$work/ref/splits.csv") split lines)"

@@ -13,6 +13,8 @@
 set -uo pipefail
 BUILD=$1 MODE=${2:-predictor} SEED=${3:-5}
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
+# shellcheck source=equal_to_iac_run.sh
+source "$ROOT/tests/integration/equal_to_iac_run.sh"
 # The stack's Foxglove bridge on a port of its own (tests run in parallel).
 export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 STACK=("$ROOT/deploy/iac-stack")
@@ -65,14 +67,7 @@ for s in "${kills[@]}"; do
   [[ "$s" == selector ]] || grep -q "recovered from .* equal" "$work/stack/logs/$s.log" ||
     fail "the $s did not say it recovered"
 done
-rec=$(ls "$work"/stack/*.mcap)
-"$BUILD/services/iac-tool" export "$rec" --runner-layout "$work/export" >/dev/null 2>&1 || fail "export"
-"$BUILD/services/runner/iac-run" --config "$work/stack/experiment.json" --out "$work/ref" -q \
-  >/dev/null 2>&1 || fail "iac-run"
-for f in trace.csv splits.csv; do
-  cmp -s "$work/export/$f" "$work/ref/$f" ||
-    fail "$f differs from iac-run's: $(diff "$work/export/$f" "$work/ref/$f" | head -4)"
-done
+expect_equal_to_iac_run "$BUILD" "$work/stack" "$work"
 echo "ok: $steps steps with ${kills[*]} killed and restarted equal iac-run"
 grep -ho "recovered from [^ ]* in [0-9.]* s: [a-z]* [0-9]* [a-z]*\(, [0-9]* errors equal\)\?" \
   "$work"/stack/logs/*.log | sed 's/from [^ ]* //; s/^/  /'
