@@ -84,9 +84,10 @@ async function live(page, [tool, domain, runId, steps, shot]) {
   for (const k of ["errorsNewest", "progressNewest"])
     if (!(b[k] > a[k])) fail(`the region curves did not advance (${k}): ${a[k]} -> ${b[k]}`);
   if (!(b.step > a.step)) fail(`the step did not advance: ${a.step} -> ${b.step}`);
-  // The page polls every 0.5 s and status listens 1 s: within 2 s of steps.
+  // The page polls every 0.5 s and status listens 1 s; a sanitizer build
+  // is slow: within 5 s of steps.
   const rate = (b.step - a.step) / 3;
-  if (!(Math.abs(c.step - t0) <= Math.max(200, 2 * rate))) fail(`page step ${c.step} vs iac-tool status ${t0} (rate ${rate.toFixed(0)}/s)`);
+  if (!(Math.abs(c.step - t0) <= Math.max(200, 5 * rate))) fail(`page step ${c.step} vs iac-tool status ${t0} (rate ${rate.toFixed(0)}/s)`);
   if (c.tree.length !== c.splitsSent) fail(`the tree draws ${c.tree.length} cuts of the ${c.splitsSent} sent`);
   for (const s of ["world_bridge", "predictor", "assessor", "selector", "recorder"])
     if (!c.services.includes(s)) fail(`no health row for ${s}: ${c.services}`);

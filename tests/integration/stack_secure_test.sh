@@ -13,7 +13,11 @@ set -uo pipefail
 BUILD=$1 PROBE=$2
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 XML=$ROOT/deploy/cyclonedds-loopback.xml
-STEPS=${STEPS:-40000}
+# Fewer in a sanitizer build (Debug, ASan): its secure run is some eight
+# times slower, so 15,000 steps still outlast the probes.
+DEFAULT_STEPS=40000
+grep -q '^IAC_SANITIZE:STRING=.' "$BUILD/CMakeCache.txt" 2>/dev/null && DEFAULT_STEPS=15000
+STEPS=${STEPS:-$DEFAULT_STEPS}
 command -v openssl >/dev/null || { echo "SKIP: openssl is not installed"; exit 77; }
 compgen -G "/usr/lib/*/libddsc0debian/libdds_security_auth.so" >/dev/null ||
   { echo "SKIP: no Cyclone DDS security plugins (libddsc0debian)"; exit 77; }
