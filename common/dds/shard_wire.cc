@@ -134,6 +134,14 @@ std::uint64_t Digest(const iac_msgs_RegionStats& m) {
       .value();
 }
 
+std::uint64_t TransitionDigest(std::span<const float> sm, std::span<const float> s_next) {
+  return Hasher().Add(sm).Add(s_next).value();
+}
+
+std::uint64_t Digest(const iac_msgs_Transition& m) {
+  return TransitionDigest(Values(m.sm), Values(m.s_next));
+}
+
 MembershipMsg ToMembership(const iac_msgs_PredictorMembership& m) {
   if (m.kind < 1 || m.kind > 6) {
     throw SampleError("membership kind " + std::to_string(m.kind) + " is not in [1, 6]");

@@ -77,6 +77,8 @@ iac_msgs_PredictorMembership MembershipSample(const MembershipMsg& msg, const st
 std::uint64_t Digest(const iac_msgs_PredictionError& m);
 std::uint64_t Digest(const iac_msgs_RegionSplit& m);
 std::uint64_t Digest(const iac_msgs_RegionStats& m);
+std::uint64_t Digest(const iac_msgs_Transition& m);
+std::uint64_t TransitionDigest(std::span<const float> sm, std::span<const float> s_next);
 inline std::uint64_t KeyOf(const iac_msgs_PredictionError& m) { return m.step; }
 inline std::uint64_t KeyOf(const iac_msgs_RegionSplit& m) { return m.region; }
 inline std::uint64_t KeyOf(const iac_msgs_RegionStats& m) { return m.step << 24 ^ m.region; }

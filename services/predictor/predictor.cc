@@ -177,6 +177,7 @@ void Predictor::Recover() {
       RecordedRun::RequireContiguous(run.transitions, "transition", opts_.recover_from);
   for (const auto& [step, t] : run.transitions) {
     shard_->AddTransition(step, t.sm, t.s_next);
+    transition_copies_.Check(step, dds::TransitionDigest(t.sm, t.s_next));
   }
   if (sharded()) FeedRecordedPeers(run);
   const std::uint64_t known = run.errors.empty() ? 0 : run.errors.rbegin()->first + 1;
@@ -254,7 +255,16 @@ void Predictor::Take(dds::Reader<T>& reader, TopicId topic, Fn fn) {
 void Predictor::TakeTransitions() {
   Take(transition_reader_, TopicId::kTransition, [&](const iac_msgs_Transition& m) {
     dds::CheckTransition(m, *spec_);
+    if (m.step < shard_->queued_up_to()) {
+      // A restarted world bridge sends its last transitions again (a peer
+      // may lack one the recorder holds): an equal copy is dropped.
+      if (transition_copies_.Check(m.step, dds::Digest(m)) == dds::CopyFilter::Seen::kCopy) return;
+      throw std::invalid_argument("transition of step " + std::to_string(m.step) +
+                                  " differs from the one taken, or is older than the last " +
+                                  std::to_string(kTransitionCopies) + " taken");
+    }
     shard_->AddTransition(m.step, dds::Values(m.sm), dds::Values(m.s_next));
+    transition_copies_.Check(m.step, dds::Digest(m));
   });
 }
 

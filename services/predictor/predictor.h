@@ -107,6 +107,10 @@ class Predictor final : public dds::Service {
   std::optional<dds::Reader<iac_msgs_PredictorMembership>> membership_reader_;
   std::optional<dds::Writer<iac_msgs_PredictorMembership>> membership_writer_;
   std::unique_ptr<MembershipAgent> membership_;
+  // Digests of the last transitions taken, to drop a restarted world
+  // bridge's copies of them.
+  static constexpr std::size_t kTransitionCopies = 1024;
+  dds::CopyFilter transition_copies_{kTransitionCopies};
 
   std::optional<WorldSpec> spec_;
   std::unique_ptr<Shard> shard_;

@@ -51,10 +51,10 @@ void WorldBridge::Poll() {
   TakeStatus();
   if (recovered_ && state() == dds::State::kReady) {  // once the readers are matched
     SetState(dds::State::kRunning);
-    for (std::size_t i = 0; i < unrecorded_.size(); ++i) {
-      WriteTransition(unrecorded_from_ + i, unrecorded_[i].first, unrecorded_[i].second);
+    for (std::size_t i = 0; i < republish_.size(); ++i) {
+      WriteTransition(republish_from_ + i, republish_[i].first, republish_[i].second);
     }
-    unrecorded_.clear();
+    republish_.clear();
     if (t_ == steps_) {
       FinishRun();
     } else {
@@ -161,7 +161,7 @@ void WorldBridge::Recover() {
   const RecordedRun run = ReadRunToRecover(opts_.recover_from, run_id_);
   const std::uint64_t n =
       RecordedRun::RequireContiguous(run.commands, "command", opts_.recover_from);
-  std::uint64_t checked = 0;
+  std::uint64_t checked = 0, unrecorded = 0;
   for (const auto& [step, c] : run.commands) {
     if (step >= steps_) break;
     const auto now = world_->sensors();
@@ -171,16 +171,20 @@ void WorldBridge::Recover() {
     s_next_.assign(next.begin(), next.end());
     const auto t = run.transitions.find(step);
     if (t == run.transitions.end()) {
-      if (unrecorded_.empty()) unrecorded_from_ = step;
-      unrecorded_.emplace_back(sm_, s_next_);
+      ++unrecorded;
     } else if (t->second.sm != sm_ || t->second.s_next != s_next_) {
       throw std::runtime_error("recovery diverged at step " + std::to_string(step) +
                                ": the world's transition differs from the recorded one");
     } else {
       ++checked;
     }
+    // The last ones, recorded or not, go out again: a writer killed in the
+    // middle of a delivery may have reached the recorder and not a peer.
+    republish_.emplace_back(sm_, s_next_);
+    if (republish_.size() > kRepublish) republish_.pop_front();
     t_ = step + 1;
   }
+  republish_from_ = t_ - republish_.size();
   started_ = true;
   recovered_ = true;
   set_step(t_);
@@ -188,8 +192,9 @@ void WorldBridge::Recover() {
   const double secs = std::chrono::duration<double>(run_start_ - t0).count();
   spdlog::info(
       "recovered from {} in {:.2f} s: executed {} commands again, {} transitions equal the "
-      "recorded ones; publishing {} unrecorded transition(s) and the sensor state of step {}",
-      opts_.recover_from, secs, n, checked, unrecorded_.size(), t_);
+      "recorded ones; publishing again the last {} transition(s) ({} unrecorded) and the sensor "
+      "state of step {}",
+      opts_.recover_from, secs, n, checked, republish_.size(), unrecorded, t_);
 }
 
 void WorldBridge::PublishTransition() {

@@ -14,6 +14,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <span>
@@ -85,9 +86,12 @@ class WorldBridge final : public dds::Service {
   std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
   std::vector<float> s_, sm_, s_next_;
-  bool recovered_ = false;  // publishes unrecorded_ once ready
-  std::vector<std::pair<std::vector<float>, std::vector<float>>> unrecorded_;  // (sm, s_next)
-  std::uint64_t unrecorded_from_ = 0;         // the step of unrecorded_[0]
+  bool recovered_ = false;  // publishes republish_ once ready
+  // The last kRepublish transitions (sm, s_next) of a recovery, sent again:
+  // the recorder may hold one a peer missed; the predictor drops equal copies.
+  static constexpr std::size_t kRepublish = 64;
+  std::deque<std::pair<std::vector<float>, std::vector<float>>> republish_;
+  std::uint64_t republish_from_ = 0;          // the step of republish_[0]
   std::uint64_t policy_draws_ = 0;            // of the last command executed
   std::vector<std::uint64_t> policy_visits_;  // of the last command executed
 };

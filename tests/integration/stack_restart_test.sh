@@ -67,6 +67,11 @@ for s in "${kills[@]}"; do
   [[ "$s" == selector ]] || grep -q "recovered from .* equal" "$work/stack/logs/$s.log" ||
     fail "the $s did not say it recovered"
 done
+# A restarted world bridge sends its last 64 transitions again; the
+# predictor drops the equal copies without refusing them.
+if grep -h "refused iac/transition" "$work"/stack/logs/predictor*.log; then
+  fail "a predictor refused a restarted world bridge's copy of a transition"
+fi
 expect_equal_to_iac_run "$BUILD" "$work/stack" "$work"
 echo "ok: $steps steps with ${kills[*]} killed and restarted equal iac-run"
 grep -ho "recovered from [^ ]* in [0-9.]* s: [a-z]* [0-9]* [a-z]*\(, [0-9]* errors equal\)\?" \
