@@ -33,6 +33,11 @@ target_compile_options(iac_warnings INTERFACE
 if(IAC_SANITIZE)
   add_compile_options(-fsanitize=${IAC_SANITIZE} -fno-omit-frame-pointer
                       -fno-sanitize-recover=all)
+  # GCC 12's -Wmaybe-uninitialized is unreliable with the sanitizers' own
+  # instrumentation (false reports inside <regex> and <functional> at -O1).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_compile_options(-Wno-maybe-uninitialized)
+  endif()
   add_link_options(-fsanitize=${IAC_SANITIZE})
 endif()
 if(IAC_FUZZ)

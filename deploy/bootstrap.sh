@@ -100,7 +100,10 @@ PY
     build build
     ctest --test-dir build --output-on-failure -j "$JOBS"
     log "again under AddressSanitizer and UBSan"
-    build build-asan -DCMAKE_BUILD_TYPE=Debug -DIAC_SANITIZE=address,undefined -DIAC_BENCHMARKS=OFF
+    # -O1, as ASan's own documentation advises: a usable speed for the stack
+    # tests, with assertions on and frames kept (-fno-omit-frame-pointer).
+    build build-asan -DCMAKE_BUILD_TYPE=Debug "-DCMAKE_CXX_FLAGS_DEBUG=-g -O1" \
+      "-DCMAKE_C_FLAGS_DEBUG=-g -O1" -DIAC_SANITIZE=address,undefined -DIAC_BENCHMARKS=OFF
     ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
       ctest --test-dir build-asan --output-on-failure -j "$JOBS"
     ;;
