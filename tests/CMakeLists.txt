@@ -131,6 +131,16 @@ add_test(NAME experiment_smoke
                  $<TARGET_FILE:iac-experiment> ${PROJECT_SOURCE_DIR}/services/experiments/figures.py
                  $<TARGET_FILE:iac-run>)
 set_tests_properties(experiment_smoke PROPERTIES TIMEOUT 120)
+# The study as a job list run through GNU parallel and as an array job of a
+# one-node Slurm started by the test on 127.0.0.1; the collected tables equal
+# the built-in runner's (docs/experiments.md). SKIP (77) without parallel, or
+# Slurm and munge, or when the daemons do not start here.
+foreach(mode parallel slurm)
+  add_test(NAME study_jobs_${mode}
+           COMMAND ${PROJECT_SOURCE_DIR}/tests/experiments/study_jobs_test.sh
+                   $<TARGET_FILE:iac-experiment> ${PROJECT_SOURCE_DIR} ${mode})
+  set_tests_properties(study_jobs_${mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 150)
+endforeach()
 # figures.py: Fig. 5's split tree drawn as a tree, --out honoured for a recording. SKIP (77)
 # without matplotlib.
 add_test(NAME figures_test

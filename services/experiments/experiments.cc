@@ -8,6 +8,7 @@
 #include "services/experiments/playground.h"
 #include "services/experiments/playground_report.h"
 #include "services/experiments/study.h"
+#include "services/experiments/study_jobs.h"
 #include "services/experiments/study_report.h"
 #include "services/experiments/toy_room.h"
 #include "services/experiments/toy_room_report.h"
@@ -50,20 +51,19 @@ int PlaygroundExperiment(const PlaygroundOptions& o) {
 }
 
 int Study(const StudyOptions& o) {
+  if (!o.jobs_file.empty()) return WriteStudyJobs(o);
+  if (o.job) return RunStudyJob(o);
+  if (o.collect) return CollectStudy(o);
   const StudyPlan plan = PlanStudy(o);
   std::filesystem::create_directories(o.out);
-  const std::vector<Setting> settings = Settings();
-  StudyRunner runner(plan);
+  InProcessBatches source;
+  StudyRunner runner(plan, source);
   StudyReport report(plan);
   const auto t0 = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < settings.size(); ++i) {
-    const Setting& s = settings[i];
-    if (!Selected(plan, s)) continue;
-    Log("study", "setting " + std::to_string(i + 1) + "/" + std::to_string(settings.size()) + ": " +
-                     s.group + ": " + s.name);
-    report.Add(s, runner.Run(s));
+  ForEachSetting(plan, runner, [&](const Setting& s, const SettingResult& r) {
+    report.Add(s, r);
     report.WritePartial(o.out);  // a partial study keeps what it has done
-  }
+  });
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::fprintf(stdout, "%s", report.WriteFinal(o.out, wall).c_str());
   return 0;

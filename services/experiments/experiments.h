@@ -46,6 +46,12 @@ struct StudyOptions : CommonOptions {
   std::uint32_t toy_runs = 50, playground_runs = 50;
   std::uint64_t toy_steps = 10000, playground_steps = 15000;
   std::string only;  // run only settings whose name contains this
+  // The study on many machines (study_jobs.h): write the job file, run one
+  // job (from 1), or collect the jobs' results; job_runs seeds per job.
+  std::filesystem::path jobs_file;
+  std::size_t job = 0;
+  bool collect = false;
+  std::uint32_t job_runs = 1;
 };
 int Study(const StudyOptions& o);
 

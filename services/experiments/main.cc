@@ -27,6 +27,21 @@ void AddCommonOptions(CLI::App* cmd, CommonOptions& common) {
   cmd->add_flag("--quick", common.quick, "a small form for CI-size checks");
 }
 
+// The study on many machines (docs/experiments.md): --jobs, --job, --collect.
+void AddJobOptions(CLI::App* s, StudyOptions& o) {
+  auto* jobs = s->add_option("--jobs", o.jobs_file,
+                             "write the study as a job file, one command a line (each writes "
+                             "OUT/runs/job-N.json), and run nothing");
+  auto* job = s->add_option("--job", o.job, "run line N of the job file (from 1)")
+                  ->check(CLI::PositiveNumber);
+  auto* collect = s->add_flag("--collect", o.collect,
+                              "merge OUT/runs/job-*.json into study.md and study.json (the "
+                              "options the job file was written with)");
+  s->add_option("--job-runs", o.job_runs, "seeds per job (default 1)")->check(CLI::PositiveNumber);
+  jobs->excludes(job)->excludes(collect);
+  job->excludes(collect);
+}
+
 // The command line: each command's options, filled in by parsing.
 struct Commands {
   ToyRoomOptions toy;
@@ -60,6 +75,7 @@ void AddCommands(CLI::App& app, Commands& c) {
   c.s->add_option("--playground-runs", c.study.playground_runs, "playground runs per setting");
   c.s->add_option("--playground-steps", c.study.playground_steps, "playground actions per run");
   c.s->add_option("--only", c.study.only, "only the settings whose name contains this text");
+  AddJobOptions(c.s, c.study);
 }
 
 // Sets `value` to `quick` when --quick is given and `flag` is not.

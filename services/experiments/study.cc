@@ -15,11 +15,24 @@ StudyPlan PlanStudy(const StudyOptions& o) {
   p.first_seed = o.seed;
   p.threads = o.threads;
   p.only = o.only;
+  p.job_runs = o.job_runs;
   return p;
 }
 
 bool Selected(const StudyPlan& plan, const Setting& s) {
   return plan.only.empty() || s.name.find(plan.only) != std::string::npos;
+}
+
+void ForEachSetting(const StudyPlan& plan, StudyRunner& runner,
+                    const std::function<void(const Setting&, const SettingResult&)>& done) {
+  const std::vector<Setting> settings = Settings();
+  for (std::size_t i = 0; i < settings.size(); ++i) {
+    const Setting& s = settings[i];
+    if (!Selected(plan, s)) continue;
+    Log("study", "setting " + std::to_string(i + 1) + "/" + std::to_string(settings.size()) + ": " +
+                     s.group + ": " + s.name);
+    done(s, runner.Run(s));
+  }
 }
 
 SettingResult StudyRunner::Run(const Setting& s) {
@@ -52,14 +65,14 @@ ToyOutcome StudyRunner::RunToy(const Setting& s) {
                  .eval_period = plan_.eval_period};
   const double u = cfg.toy_room.unlearnable_share;
   ToyOutcome out;
-  out.setting = SummariseToy(s.name, RunBatch(cfg, b), plan_.rules, u, plan_.eval_period);
+  out.setting = SummariseToy(s.name, source_.Batch(cfg, b), plan_.rules, u, plan_.eval_period);
   Experiment rc = cfg;
   rc.policy = PolicyParams{};
   rc.policy.kind = PolicyKind::kRandom;
   const std::string key = ToJson(rc);
   if (!randoms_.count(key)) {
     b.label = "study toy RANDOM for " + s.name;
-    randoms_[key] = SummariseToy("RANDOM", RunBatch(rc, b), plan_.rules, u, plan_.eval_period);
+    randoms_[key] = SummariseToy("RANDOM", source_.Batch(rc, b), plan_.rules, u, plan_.eval_period);
   }
   out.random = randoms_[key];
   return out;
@@ -74,7 +87,7 @@ PlayOutcome StudyRunner::RunPlayground(const Setting& s) {
                        .first_seed = plan_.first_seed,
                        .threads = plan_.threads,
                        .label = "study playground " + s.name};
-  const auto recs = RunBatch(cfg, b);
+  const auto recs = source_.Batch(cfg, b);
   return {.summary = SummarisePlay(s.name, recs), .regions = Mean(Regions(recs))};
 }
 

@@ -4,12 +4,14 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "common/analysis/analysis.h"
+#include "services/experiments/batch.h"
 #include "services/experiments/experiments.h"
 #include "services/experiments/summary.h"
 
@@ -33,6 +35,7 @@ struct StudyPlan {
   std::uint64_t first_seed = 1;
   unsigned threads = 1;
   std::string only;                 // run only settings whose name contains this
+  std::uint32_t job_runs = 1;       // seeds per job of the job file (study_jobs.h)
   std::uint64_t eval_period = 100;  // actions between two f2 evaluations
   ToyRules rules;
 };
@@ -54,11 +57,30 @@ struct SettingResult {
   std::optional<PlayOutcome> playground;
 };
 
+// Where the study's batches come from: run in process (InProcessBatches), or
+// listed as jobs and read back from their result files (study_jobs.h). Every
+// batch the study needs is asked for here, in the study's order.
+class BatchSource {
+ public:
+  virtual ~BatchSource() = default;
+  // The records of seeds b.first_seed .. + b.runs - 1 of `config`, in seed
+  // order (toy room: evaluated on *b.test every b.eval_period actions).
+  virtual std::vector<RunRecord> Batch(const Experiment& config, const BatchOptions& b) = 0;
+};
+
+// RunBatch, in this process.
+class InProcessBatches final : public BatchSource {
+ public:
+  std::vector<RunRecord> Batch(const Experiment& config, const BatchOptions& b) override {
+    return RunBatch(config, b);
+  }
+};
+
 // Runs settings, sharing the f2 test sets and the RANDOM batches between the
 // settings that have the same world (and expert and regions).
 class StudyRunner {
  public:
-  explicit StudyRunner(const StudyPlan& plan) : plan_(plan) {}
+  StudyRunner(const StudyPlan& plan, BatchSource& source) : plan_(plan), source_(source) {}
   SettingResult Run(const Setting& s);
 
  private:
@@ -67,8 +89,14 @@ class StudyRunner {
   const analysis::TestSet& TestSetFor(const ToyRoomParams& world);
 
   const StudyPlan& plan_;
+  BatchSource& source_;
   std::map<std::string, analysis::TestSet> tests_;  // by world
   std::map<std::string, ToySummary> randoms_;       // by the RANDOM config
 };
+
+// Runs every setting the plan selects, in the study's order, and calls
+// `done` with each one's result (the progress on stderr).
+void ForEachSetting(const StudyPlan& plan, StudyRunner& runner,
+                    const std::function<void(const Setting&, const SettingResult&)>& done);
 
 }  // namespace iac::experiments

@@ -16,6 +16,7 @@
 
 #include "services/experiments/format.h"
 #include "services/experiments/study.h"
+#include "services/experiments/study_jobs.h"
 #include "services/experiments/study_report.h"
 #include "services/experiments/summary.h"
 #include "services/experiments/toy_room_report.h"
@@ -222,6 +223,104 @@ TEST(StudyReportTest, TheMseColumnsListEachTimeOnce) {
   // Both have the table's 8 columns: the header's separator and the row.
   EXPECT_NE(md.find("\n|---|---|---|---|---|---|---|---|\n| epsilon |"), std::string::npos) << md;
   std::filesystem::remove_all(dir);
+}
+
+TEST(StudyJobsTest, ResultFilesGiveBackEveryNumberExactly) {
+  // Tests a job's result file (study_results.h): doubles that a rounded
+  // printout would change (0.1 + 0.2, 1/3, the smallest subnormal, the
+  // largest double) and every label come back bit for bit; a file of
+  // another job's seeds, or a missing one, is refused naming the field.
+  JobResult r;
+  r.job = 3;
+  r.config.steps = 4;
+  r.first_seed = 7;
+  r.runs = 2;
+  r.eval_period = 2;
+  r.evaluated = true;
+  r.wall_seconds = 0.25;
+  const std::vector<double> hard{0.1 + 0.2, 1.0 / 3, 4.9406564584124654e-324,
+                                 1.7976931348623157e308};
+  r.records.push_back({.seed = 7,
+                       .seconds = 1.0 / 7,
+                       .regions = 5,
+                       .zone = {0, 2, 1, 1},
+                       .kind = {},
+                       .gaze = {},
+                       .bite = {},
+                       .bash = {},
+                       .mse = hard});
+  r.records.push_back({.seed = 8,
+                       .seconds = 0,
+                       .regions = 1,
+                       .zone = {},
+                       .kind = {2, 0, 1, 0},
+                       .gaze = {1, 1, 0, 2},
+                       .bite = {0, 1, 0, 0},
+                       .bash = {1, 0, 0, 0},
+                       .mse = {}});
+  const auto dir = FreshDir("iac_study_jobs_test");
+  WriteJobResult(dir / "job-3.json", r);
+  JobResult want = r;
+  want.records.clear();
+  const JobResult back = ReadJobResult(dir / "job-3.json", want);
+  ASSERT_EQ(back.records.size(), 2u);
+  EXPECT_EQ(back.wall_seconds, 0.25);
+  for (std::size_t i = 0; i < hard.size(); ++i) EXPECT_EQ(back.records[0].mse[i], hard[i]) << i;
+  EXPECT_EQ(back.records[0].seconds, 1.0 / 7);
+  EXPECT_EQ(back.records[0].zone, r.records[0].zone);
+  EXPECT_EQ(back.records[0].regions, 5u);
+  EXPECT_TRUE(back.records[0].kind.empty());
+  EXPECT_EQ(back.records[1].gaze, r.records[1].gaze);
+  EXPECT_EQ(back.records[1].bash, r.records[1].bash);
+  EXPECT_TRUE(back.records[1].mse.empty());
+  want.first_seed = 9;
+  try {
+    ReadJobResult(dir / "job-3.json", want);
+    ADD_FAILURE() << "another job's seeds were read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("job-3.json: first_seed: is 7, the plan's job has 9"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(ReadJobResult(dir / "job-4.json", want), std::runtime_error);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(StudyJobsTest, JobsCutEachBatchIntoBlocksOfSeeds) {
+  // Tests the job list of eps=0.6 alone, 3 toy-room and 1 playground runs
+  // from seed 5, 2 seeds a job: the setting's toy batch (seeds 5-6, 7),
+  // RANDOM beside it (5-6, 7), the playground batch (5): 5 jobs; the toy
+  // jobs are evaluated, the playground's not. A job's command quotes what
+  // the shell would split.
+  StudyOptions o;
+  o.out = "/tmp/iac study out";
+  o.only = "eps=0.6";
+  o.toy_runs = 3;
+  o.playground_runs = 1;
+  o.toy_steps = o.playground_steps = 100;
+  o.seed = 5;
+  o.job_runs = 2;
+  const JobPlan jp = PlanJobs(PlanStudy(o));
+  ASSERT_EQ(jp.batches.size(), 3u);
+  EXPECT_EQ(jp.batches[1].config.policy.kind, PolicyKind::kRandom);
+  EXPECT_EQ(jp.batches[2].config.world, WorldKind::kPlayground);
+  ASSERT_EQ(jp.jobs.size(), 5u);
+  const std::vector<std::pair<std::uint64_t, std::uint32_t>> seeds{
+      {5, 2}, {7, 1}, {5, 2}, {7, 1}, {5, 1}};
+  for (std::size_t i = 0; i < 5; ++i) {
+    EXPECT_EQ(jp.jobs[i].second.job, i + 1);
+    EXPECT_EQ(jp.jobs[i].first, i / 2);
+    EXPECT_EQ(jp.jobs[i].second.first_seed, seeds[i].first) << i;
+    EXPECT_EQ(jp.jobs[i].second.runs, seeds[i].second) << i;
+    EXPECT_EQ(jp.jobs[i].second.evaluated, i < 4) << i;
+  }
+  const std::string line = JobCommand(o, 4);
+  EXPECT_NE(line.find(" study -o '/tmp/iac study out' --seed 5 --toy-runs 3 --toy-steps 100 "
+                      "--playground-runs 1 --playground-steps 100 -j 1 --job-runs 2 --only "
+                      "eps=0.6 --job 4"),
+            std::string::npos)
+      << line;
+  EXPECT_EQ(JobResultPath("/x", 4), std::filesystem::path("/x/runs/job-4.json"));
 }
 
 TEST(AnalyseTest, HandWrittenTraces) {
