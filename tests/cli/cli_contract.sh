@@ -122,7 +122,7 @@ check 2 "IAC_DOMAIN=x iac-tool info MISSING" env IAC_DOMAIN=x "$tool" info "$wor
   stderr_has "iac-tool info" "none.mcap"
 
 # ---- scripts
-for s in stack-summary bench-stack bench-recorder bench-shards bench-failover bench-secure bench-soak experiment fuzz; do
+for s in stack-summary bench-stack bench-recorder bench-shards bench-failover bench-secure bench-soak experiment study-jobs fuzz; do
   help "deploy/$s" "$ROOT/deploy/$s"
   bad_flag "$s" "deploy/$s" "$ROOT/deploy/$s"
 done
