@@ -22,8 +22,11 @@ project's k-NN k = 5) predicts d' from (l, r, f, d); the world answers d';
 the forward model learns (l, r, f, d) -> d' and the interest model is
 updated with the predicted and the observed (l, r, f, d'), i.e. with the
 prediction error as its (in)competence, as explauto's Agent does in motor
-babbling. Printed: the time share per zone after step 500 and per 2000-step
-window, mean over the runs (the measures of docs/experiments.md), as JSON.
+babbling. Printed, as JSON: the share of runs with the f3 -> f2 shift (f1
+avoided) and its sustained form, the time share per zone after step 500 and
+in the 1000-step windows beginning at 0, 2000, 4000, ... (study.md's "per
+2000 steps"), mean over the runs (the measures of
+docs/experiments.md, the same rules reimplemented here).
 
 Compatibility shims, here and not in explauto: explauto was written for older
 Python and numpy (collections.MutableMapping, numpy.float, numpy.int, and
@@ -129,6 +132,40 @@ def run(ex, model, seed, steps):
     return zones, mode
 
 
+def classify_shift(zones, u=ToyRoom.U, window=500, focus=0.5, f1_ratio=0.75):
+    """The f3 -> f2 shift with f1 avoided, and its sustained form: the rule of
+    docs/experiments.md (analysis::ClassifyShift), step for step."""
+    full = len(zones) // window
+    w_shares = [shares(zones, w * window, (w + 1) * window) for w in range(full)]
+    first_focus, f1_focused, first_f3, f2_after = None, False, None, None
+    for w, sh in enumerate(w_shares):
+        for z in range(3):
+            if sh[z] < focus:
+                continue
+            first_focus = z if first_focus is None else first_focus
+            f1_focused |= z == 0
+            first_f3 = w if z == 2 and first_f3 is None else first_f3
+            if z == 1 and first_f3 is not None and f2_after is None:
+                f2_after = w
+    run = longest = 0
+    for w, sh in enumerate(w_shares):
+        if first_f3 is None or w <= first_f3:
+            continue
+        run = run + 1 if sh[1] >= focus else 0
+        longest = max(longest, run)
+    rest = zones[window:]
+    f1_share = rest.count(0) / len(rest) if rest else 0.0
+    avoided = not f1_focused and bool(rest) and f1_share < f1_ratio * u
+    shift = first_focus == 2 and f2_after is not None and avoided
+    return shift, shift and longest >= 2
+
+
+def every_other_window(zones, width=1000):
+    """study.md's "per 2000 steps": the shares of the 1000-step windows that
+    begin at 0, 2000, 4000, ..."""
+    return [shares(zones, b, b + width) for b in range(0, len(zones), 2 * width)]
+
+
 def shares(zones, begin, end):
     part = zones[begin:end]
     return [part.count(z) / len(part) for z in range(3)] if part else [math.nan] * 3
@@ -141,6 +178,7 @@ def main():
     p.add_argument("--runs", type=int, default=10)
     p.add_argument("--steps", type=int, default=10000)
     p.add_argument("--seed", type=int, default=1, help="first seed")
+    p.add_argument("--zones", help="also write every run's zone per step here (a line a run)")
     a = p.parse_args()
     sys.path.insert(0, a.explauto)
     from explauto.environment.environment import Environment
@@ -162,20 +200,26 @@ def main():
     ex = dict(Env=make_environment_class(Environment), interest_models=interest_models,
               NonParametric=NonParametric, make_configuration=make_configuration,
               ExplautoBootstrapError=ExplautoBootstrapError)
-    after, windows, modes = [], [], []
+    after, windows, modes, shifts, all_zones = [], [], [], [], []
     for i in range(a.runs):
         z, mode = run(ex, a.model, a.seed + i, a.steps)
         modes.append(mode)
+        shifts.append(classify_shift(z))
+        all_zones.append(z)
         after.append(shares(z, 500, a.steps))
-        windows.append([shares(z, b, b + 2000) for b in range(0, a.steps, 2000)])
+        windows.append(every_other_window(z))
         print(f"run {i + 1}/{a.runs}: f1/f2/f3 after 500 = "
               + "/".join(f"{x:.2f}" for x in after[-1]), file=sys.stderr)
     conf = {k: getattr(v, "__name__", v) for k, v in interest_models[a.model][1]["default"].items()}
     out = {"model": a.model, "config": conf, "sampling_mode_at_the_end": modes,
            "runs": a.runs, "steps": a.steps, "first_seed": a.seed,
+           "shift_share": float(np.mean([x[0] for x in shifts])),
+           "sustained_shift_share": float(np.mean([x[1] for x in shifts])),
            "zone_share_after_500": np.mean(after, axis=0).tolist(),
-           "zone_share_per_2000_steps": np.mean(windows, axis=0).tolist()}
+           "zone_share_per_1000_steps_every_other": np.mean(windows, axis=0).tolist()}
     print(json.dumps(out, default=str))
+    if a.zones:
+        np.savetxt(a.zones, np.array(all_zones, dtype=int), fmt="%d", delimiter="")
 
 
 if __name__ == "__main__":

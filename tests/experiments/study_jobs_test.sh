@@ -17,7 +17,10 @@ daemons=()
 cleanup() {  # stops the daemons this test started (by their pids), then removes $tmp
   local p i
   if ((${#daemons[@]})); then
-    scancel --quiet --full "--user=$(id -un)" 2>/dev/null || true
+    # Only ever our own controller's jobs: never a real cluster's.
+    if [[ ${SLURM_CONF:-} == "$tmp/slurm/slurm.conf" ]]; then
+      scancel --quiet --full "--user=$(id -un)" 2>/dev/null || true
+    fi
     for p in "${daemons[@]}"; do kill "$p" 2>/dev/null || true; done
     for ((i = 0; i < 50; ++i)); do
       kill -0 "${daemons[@]}" 2>/dev/null || break
