@@ -12,6 +12,13 @@ namespace {
 using Json = nlohmann::ordered_json;
 constexpr const char* kFormat = "iac-experiment study job result, version 1";
 
+// Every field of RunRecord is written below: a new field (a new world's
+// label, say) must be added to RecordJson and ReadRecord, else the collected
+// tables would lose it. This fails to compile until then.
+static_assert(sizeof(RunRecord) == sizeof(std::uint64_t) + sizeof(double) + sizeof(std::size_t) +
+                                       5 * sizeof(std::vector<int>) + sizeof(std::vector<double>),
+              "RunRecord changed: write and read its new fields in study_results.cc");
+
 // The label arrays of a record, by their name in the file.
 template <typename R>
 auto Labels(R& r) {
