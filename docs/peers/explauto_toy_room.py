@@ -29,7 +29,8 @@ in the 1000-step windows beginning at 0, 2000, 4000, ... (study.md's "per
 docs/experiments.md, the same rules reimplemented here).
 
 Compatibility shims, here and not in explauto: explauto was written for older
-Python and numpy (collections.MutableMapping, numpy.float, numpy.int, and
+Python and numpy (collections.MutableMapping, numpy.float, numpy.int restored
+in this process; and
 range + range in explauto.utils.config, zip + zip in
 explauto.models.dataset, numpy.array(map(...)) in explauto.interest_model.tree), each by shadowing the name in that module alone.
 """
