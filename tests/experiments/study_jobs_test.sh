@@ -8,7 +8,8 @@
 # timing lines (Wall time, cpu_seconds, wall_seconds: measurements). MODE
 # parallel also checks that collect refuses a missing or a different result,
 # naming it. SKIP (77) when parallel, or Slurm and munge, are missing or the
-# daemons do not start here (the reason printed). About 10 s.
+# daemons do not start here (the reason printed). About 2 s (parallel) and
+# 12 s (slurm) here; 13 s and 16 s under ASan.
 #   study_jobs_test.sh IAC-EXPERIMENT ROOT parallel|slurm
 set -euo pipefail
 exe=$1 root=$2 mode=$3
