@@ -1,6 +1,7 @@
 add_subdirectory(iac)
 add_subdirectory(worlds)
 add_subdirectory(config)
+add_subdirectory(snapshot)
 add_subdirectory(runner)
 add_subdirectory(analysis)
 # The DDS layer (docs/architecture.md): GLOBAL so that services/ and tests/ see the

@@ -123,6 +123,8 @@ set_tests_properties(recording_kill PROPERTIES TIMEOUT 300)
 iac_test(selection_test SOURCES unit/selection_test.cc LIBS iac_core)
 iac_test(watch_test SOURCES unit/watch_test.cc LIBS iac_dds)
 iac_test(shard_test SOURCES unit/shard_test.cc LIBS iac_core iac_config iac_runner)
+# Predictor snapshots against the uninterrupted learner; damaged files; a full disk.
+iac_test(snapshot_test SOURCES unit/snapshot_test.cc LIBS iac_snapshot iac_config iac_runner)
 iac_test(step_protocol_test SOURCES unit/step_protocol_test.cc LIBS iac_core iac_config iac_worlds)
 iac_test(analysis_test SOURCES experiments/analysis_test.cc LIBS iac_analysis iac_runner)
 iac_test(experiments_test SOURCES experiments/experiments_test.cc LIBS iac_experiments)

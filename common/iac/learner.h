@@ -103,6 +103,25 @@ class Learner {
   // for an unknown or held region, or rows that do not fit the spec.
   void Adopt(RegionState state);
 
+  // Everything this learner has learnt, exactly (a snapshot's content,
+  // common/iac/learner_snapshot.cc, docs/distribution.md "Snapshots"): a
+  // learner of the same spec and parameters that loads it and learns on
+  // learns, bit for bit, what this one does. Experts are memory-based, so
+  // the exemplars are their whole state.
+  struct Snapshot {
+    std::vector<SplitEvent> splits;      // as applied to the tree, in order
+    std::vector<RegionState> held;       // the held leaves, ascending ids
+    std::vector<RegionValue> table;      // table(), by region id
+    std::uint64_t exemplars = 0;         // exemplar_count()
+    std::optional<RegionId> next_left;   // SetNextSplitIds, not used yet
+    std::vector<float> monolithic_rows;  // footnote 2's expert: every exemplar, oldest first
+  };
+  Snapshot Save() const;
+  // Replaces everything learnt by `s`. Throws std::invalid_argument naming
+  // what does not fit this learner's spec and parameters (a split, a
+  // region, a row, a count); the learner is then unchanged.
+  void Load(Snapshot s);
+
  private:
   struct Region {
     ExemplarBlock block;
@@ -117,6 +136,11 @@ class Learner {
   void Insert(RegionId id, std::span<const float> sm, std::span<const float> s_next);
   // Sets the table's mean outcome of region `id` from its exemplars.
   void RefreshOutcome(RegionId id);
+  // Load(): the held leaves of `held` into `regions` and `assessor`, checked;
+  // returns their exemplars.
+  std::uint64_t LoadHeld(std::vector<RegionState>& held, const Partition& tree,
+                         std::vector<Region>& regions, ProgressAssessor& assessor) const;
+  std::unique_ptr<Region> LoadMonolithic(const Snapshot& s) const;
 
   WorldSpec spec_;
   RegionParams region_params_;

@@ -127,6 +127,24 @@ class Shard {
   const Learner& learner() const { return learner_; }
   const Ownership& ownership() const { return ownership_; }
 
+  // Snapshots (common/iac/shard_snapshot.cc, docs/distribution.md,
+  // "Snapshots"): what this instance has learnt before step `step`.
+  struct Snapshot {
+    std::uint64_t step = 0;  // the first step not learnt
+    Learner::Snapshot learner;
+    std::vector<Owners> left_owners, right_owners;  // of each of learner.splits
+  };
+  // True when what this instance holds depends on the steps before
+  // next_step() only: every queued step learnt and every outcome before it
+  // known. Only a single instance (--predictors 1) is snapshotted so far.
+  bool Snapshottable() const;
+  // Throws std::logic_error unless Snapshottable().
+  Snapshot Save() const;
+  // A new single instance, given nothing yet, takes `s`; it then expects
+  // the transition of step s.step. Throws std::invalid_argument naming what
+  // does not fit (Learner::Load), or for an instance of several.
+  void Load(Snapshot s);
+
  private:
   struct Exemplar {
     std::uint64_t step;
