@@ -17,7 +17,8 @@ target_link_libraries(iac_svc_predictor PUBLIC iac_recovery)
 target_link_libraries(iac_svc_assessor PUBLIC iac_recovery)
 target_link_libraries(iac_svc_world_bridge PUBLIC iac_recovery)
 target_sources(iac_svc_selector PRIVATE selector/resume.cc)
-target_sources(iac_svc_predictor PRIVATE predictor/membership.cc)
+target_sources(iac_svc_predictor PRIVATE predictor/membership.cc predictor/snapshots.cc)
+target_link_libraries(iac_svc_predictor PUBLIC iac_snapshot)
 
 # The recorder writes MCAP from serialized samples; it also knows ddsperf's
 # data type (services/recorder/ddsperf.idl) for deploy/bench-recorder.

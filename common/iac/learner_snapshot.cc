@@ -120,6 +120,11 @@ void Learner::Load(Snapshot s) {
   Partition tree;
   RegionId top = 0;
   for (const SplitEvent& e : s.splits) {
+    if (e.dim >= spec_.sm_dim()) {
+      throw std::invalid_argument("split of step " + std::to_string(e.step) + " cuts dimension " +
+                                  std::to_string(e.dim) + ", SM has " +
+                                  std::to_string(spec_.sm_dim()));
+    }
     try {
       tree.Apply(e);
     } catch (const std::invalid_argument& ex) {

@@ -1,5 +1,6 @@
 // iac::Shard, its snapshot half (docs/distribution.md, "Snapshots"): a
 // single instance's state before a step, saved and loaded.
+#include <set>
 #include <stdexcept>
 #include <string>
 
@@ -29,6 +30,51 @@ Shard::Snapshot Shard::Save() const {
   return s;
 }
 
+namespace {
+
+// The splits of a single predictor's snapshot: ids in turn, ascending steps
+// before the snapshot's, a tree whose every leaf is held. Throws
+// std::invalid_argument naming the first that is not so.
+void CheckSplits(const Shard::Snapshot& s) {
+  const std::size_t n = s.learner.splits.size();
+  if (s.left_owners.size() != n || s.right_owners.size() != n) {
+    throw std::invalid_argument("owners of " + std::to_string(s.left_owners.size()) + " and " +
+                                std::to_string(s.right_owners.size()) + " splits, for " +
+                                std::to_string(n) + " splits");
+  }
+  Partition tree;
+  std::set<RegionId> leaves{0};
+  for (std::size_t i = 0; i < n; ++i) {
+    const SplitEvent& e = s.learner.splits[i];
+    const std::string what = "split of step " + std::to_string(e.step);
+    const auto next = static_cast<RegionId>(1 + 2 * i);
+    if (e.left != next || e.right != next + 1) {
+      throw std::invalid_argument(what + " makes regions " + std::to_string(e.left) + " and " +
+                                  std::to_string(e.right) + ", split " + std::to_string(i + 1) +
+                                  " of a run makes " + std::to_string(next) + " and " +
+                                  std::to_string(next + 1));
+    }
+    if ((i > 0 && e.step <= s.learner.splits[i - 1].step) || e.step >= s.step) {
+      throw std::invalid_argument(what + ": not after the split before it, or not before step " +
+                                  std::to_string(s.step));
+    }
+    if (s.left_owners[i] != Owners{1} || s.right_owners[i] != Owners{1}) {
+      throw std::invalid_argument(what + ": owners " + Text(s.left_owners[i]) + " and " +
+                                  Text(s.right_owners[i]) + ", a single predictor's are {1}");
+    }
+    tree.Apply(e);  // throws for a parent that is no leaf
+    leaves.erase(e.parent);
+    leaves.insert({e.left, e.right});
+  }
+  for (const Learner::RegionState& r : s.learner.held) leaves.erase(r.region);
+  if (!leaves.empty()) {
+    throw std::invalid_argument("region " + std::to_string(*leaves.begin()) +
+                                " is a leaf of the tree, but the snapshot does not hold it");
+  }
+}
+
+}  // namespace
+
 void Shard::Load(Snapshot s) {
   if (layout_.count != 1 || joining_) {
     throw std::invalid_argument(
@@ -38,21 +84,8 @@ void Shard::Load(Snapshot s) {
   if (queued_ != 0 || !splits_.empty()) {
     throw std::logic_error("a snapshot is loaded by a new shard only");
   }
+  CheckSplits(s);
   const std::size_t n = s.learner.splits.size();
-  if (s.left_owners.size() != n || s.right_owners.size() != n) {
-    throw std::invalid_argument("owners of " + std::to_string(s.left_owners.size()) + " and " +
-                                std::to_string(s.right_owners.size()) + " splits, for " +
-                                std::to_string(n) + " splits");
-  }
-  std::optional<std::uint64_t> before;
-  for (const SplitEvent& e : s.learner.splits) {
-    if ((before && e.step <= *before) || e.step >= s.step) {
-      throw std::invalid_argument("split of step " + std::to_string(e.step) +
-                                  " in a snapshot before step " + std::to_string(s.step) +
-                                  (before ? ", after one of step " + std::to_string(*before) : ""));
-    }
-    before = e.step;
-  }
   Ownership ownership(layout_.count, layout_.replicas);
   for (std::size_t i = 0; i < n; ++i) {
     ownership.Apply(s.learner.splits[i], s.left_owners[i], s.right_owners[i]);

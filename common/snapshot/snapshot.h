@@ -1,4 +1,4 @@
-// Predictor snapshot files (docs/architecture.md, "Snapshot files"): a
+// Predictor snapshot files (docs/snapshot.md): a
 // predictor's learning state before one step, so that a restarted one
 // relearns only the steps after it (docs/distribution.md, "Snapshots").
 // A file is the 8 bytes "IACSNAP\n", the format version as a 32-bit

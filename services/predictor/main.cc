@@ -6,6 +6,8 @@
 int main(int argc, char** argv) {
   iac::ShardLayout layout;
   bool joins = false;
+  iac::svc::SnapshotOptions snapshots;
+  std::string snapshot_dir;
   return iac::dds::ServiceMain(
       argc, argv, "predictor",
       "iac-predictor: learns every Transition with iac::Learner (regions, experts, paper\n"
@@ -24,6 +26,13 @@ int main(int argc, char** argv) {
                      "join a running set of --predictors N instances as instance --shard K > N "
                      "(docs/distribution.md, \"Joining and leaving\"); SIGUSR1 makes an "
                      "instance leave, handing its regions over");
+        app.add_option("--snapshot-dir", snapshot_dir,
+                       "write a snapshot of the learning state into DIR every --snapshot-every "
+                       "steps, keeping the newest two; with --recover-from, start from the "
+                       "newest whole one (docs/distribution.md, \"Snapshots\"; a single "
+                       "predictor only so far)");
+        app.add_option("--snapshot-every", snapshots.every, "steps between two snapshots (0: none)")
+            ->capture_default_str();
       },
       [&](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {
         iac::dds::ServiceOptions opts = o;
@@ -31,6 +40,7 @@ int main(int argc, char** argv) {
         if ((opts.name.empty() || opts.name == "predictor") && (layout.count > 1 || joins)) {
           opts.name = "predictor-" + std::to_string(layout.index);
         }
-        return std::make_unique<iac::svc::Predictor>(opts, e, layout, joins);
+        snapshots.dir = snapshot_dir;
+        return std::make_unique<iac::svc::Predictor>(opts, e, layout, joins, snapshots);
       });
 }

@@ -19,7 +19,7 @@ constexpr std::uint64_t kRepublish = 64;
 }  // namespace
 
 Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout,
-                     bool joins)
+                     bool joins, SnapshotOptions snapshots)
     : Service(dds::Role::kPredictor, opts, config),
       layout_(layout),
       joins_(joins),
@@ -61,6 +61,8 @@ Predictor::Predictor(const dds::ServiceOptions& opts, const Experiment& config, 
     Defer(error_writer_);
   }
   Defer(stats_writer_);
+  snap_ = std::move(snapshots);
+  StartSnapshots();
 }
 
 void Predictor::Poll() {
@@ -82,6 +84,7 @@ void Predictor::Poll() {
   Membership();  // a pause or a change applied may have something to say
   if (shard_->left()) return Depart();
   set_step(shard_->next_step());
+  MaybeSnapshot();
   Report();
 }
 
@@ -175,13 +178,17 @@ void Predictor::Recover() {
   const RecordedRun run = ReadRunToRecover(opts_.recover_from, run_id_);
   const std::uint64_t n =
       RecordedRun::RequireContiguous(run.transitions, "transition", opts_.recover_from);
-  for (const auto& [step, t] : run.transitions) {
-    shard_->AddTransition(step, t.sm, t.s_next);
-    transition_copies_.Check(step, dds::TransitionDigest(t.sm, t.s_next));
-  }
-  if (sharded()) FeedRecordedPeers(run);
   const std::uint64_t known = run.errors.empty() ? 0 : run.errors.rbegin()->first + 1;
   const std::uint64_t from = known > kRepublish ? known - kRepublish : 0;
+  // A snapshot before `from`: the outputs from `from` on are relearnt, to publish again.
+  const std::uint64_t start = snap_writer_ ? LoadSnapshot(std::min(from, n)) : 0;
+  for (const auto& [step, t] : run.transitions) {
+    if (step >= start) shard_->AddTransition(step, t.sm, t.s_next);
+    if (step + kTransitionCopies >= n) {
+      transition_copies_.Check(step, dds::TransitionDigest(t.sm, t.s_next));
+    }
+  }
+  if (sharded()) FeedRecordedPeers(run);
   std::uint64_t checked = 0;
   const auto keep = [&](const ShardOutput& out) {
     const LearnResult& r = out.result;
@@ -211,13 +218,15 @@ void Predictor::Recover() {
     throw std::runtime_error(std::string("recovery diverged: ") + e.what());
   }
   set_step(shard_->next_step());
+  if (snap_.every != 0) next_snapshot_ = (shard_->next_step() / snap_.every + 1) * snap_.every;
   const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   spdlog::info(
       "recovered from {} in {:.2f} s: relearnt {} transitions, {} errors equal the recorded "
-      "ones; publishing again from step {} ({} steps), and before it {} splits and the "
+      "ones, from {}; publishing again from step {} ({} steps), and before it {} splits and the "
       "statistics of {} regions",
-      opts_.recover_from, secs, n, checked, from, pending_.size(), pending_splits_.size(),
-      pending_stats_.size());
+      opts_.recover_from, secs, n - start, checked,
+      start == 0 ? std::string("step 0") : "the snapshot before step " + std::to_string(start),
+      from, pending_.size(), pending_splits_.size(), pending_stats_.size());
 }
 
 void Predictor::FeedRecordedPeers(const RecordedRun& run) {
@@ -325,6 +334,8 @@ Predictor::Stats Predictor::StatsOf(const ShardOutput& out, std::size_t i) {
 }
 
 void Predictor::PublishStats(const Stats& st) {
+  if (st.region >= stats_marks_.size()) stats_marks_.resize(st.region + 1, {0, 0, 0});
+  stats_marks_[st.region] = {st.region, st.step, st.step_samples};
   iac_msgs_RegionStats s{};
   s.region = st.region;
   s.run_id = dds::Str(run_id_);

@@ -10,6 +10,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <memory>
 #include <optional>
@@ -17,11 +18,22 @@
 
 #include "common/dds/service.h"
 #include "common/iac/shard.h"
+#include "common/snapshot/writer.h"
 #include "services/predictor/membership.h"
 
 namespace iac::svc {
 
 struct RecordedRun;
+
+// --snapshot-dir and --snapshot-every (docs/distribution.md, "Snapshots").
+struct SnapshotOptions {
+  // Steps between two snapshots: each costs a copy of the learning state
+  // on the step loop (about 1 ms a million floats) and a write off it; a
+  // restart relearns at most twice as many steps (docs/distribution.md).
+  static constexpr std::uint64_t kDefaultEvery = 10000;
+  std::filesystem::path dir;  // empty: no snapshots
+  std::uint64_t every = kDefaultEvery;
+};
 
 class Predictor final : public dds::Service {
  public:
@@ -29,7 +41,7 @@ class Predictor final : public dds::Service {
   // `joins`, an instance that joins the running set (docs/distribution.md,
   // "Joining and leaving").
   Predictor(const dds::ServiceOptions& opts, const Experiment& config, ShardLayout layout,
-            bool joins = false);
+            bool joins = false, SnapshotOptions snapshots = {});
 
   // The learner, once the world spec is known (null before).
   const Learner* learner() const { return shard_ ? &shard_->learner() : nullptr; }
@@ -60,6 +72,14 @@ class Predictor final : public dds::Service {
   // of the earlier steps, every split and each region's latest statistics,
   // so that the latched history a restarted selector resumes from is whole.
   void Recover();
+  // Recover(), with --snapshot-dir: loads the newest whole snapshot before
+  // step `limit` or at it, naming each one it passes over and why; returns
+  // its step, or 0 (the shard untouched) when there is none.
+  std::uint64_t LoadSnapshot(std::uint64_t limit);
+  // Hands a snapshot to the writer once --snapshot-every steps are learnt
+  // since the last one (and the writer is idle).
+  void MaybeSnapshot();
+  void StartSnapshots();
   void Publish(const ShardOutput& out);
   // The RegionStats of one region after a step.
   struct Stats {
@@ -121,6 +141,11 @@ class Predictor final : public dds::Service {
   // Steps between two lines of Report() (deploy/bench-soak reads them).
   static constexpr std::uint64_t kReportEvery = 100000;
   std::uint64_t reported_ = 0;  // the last multiple of kReportEvery logged
+  // Snapshots.
+  SnapshotOptions snap_;
+  std::unique_ptr<snapshot::Writer> snap_writer_;  // null: none written
+  std::uint64_t next_snapshot_ = 0;                // the step of the next one
+  std::vector<snapshot::StatsMark> stats_marks_;   // by region: its last RegionStats
 };
 
 }  // namespace iac::svc

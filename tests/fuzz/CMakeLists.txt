@@ -4,13 +4,15 @@
 #   Otherwise: each links the replay driver and ctest replays its seeds
 #   (seeds/<target>/, real files), its corpus (corpus/<target>/, what the runs
 #   found, minimised) and every crash found so far (crashes/<target>/).
-set(IAC_FUZZ_TARGETS fuzz_mcap fuzz_config fuzz_samples)
+set(IAC_FUZZ_TARGETS fuzz_mcap fuzz_config fuzz_samples fuzz_snapshot)
 set(fuzz_mcap_SOURCES mcap_fuzz.cc)
 set(fuzz_mcap_LIBS iac_mcap)
 set(fuzz_config_SOURCES config_fuzz.cc)
 set(fuzz_config_LIBS iac_config)
 set(fuzz_samples_SOURCES samples_fuzz.cc)
 set(fuzz_samples_LIBS iac_dds_raw iac_worlds)
+set(fuzz_snapshot_SOURCES snapshot_fuzz.cc)
+set(fuzz_snapshot_LIBS iac_snapshot iac_config)
 
 foreach(t ${IAC_FUZZ_TARGETS})
   if(IAC_FUZZ)

@@ -6,7 +6,9 @@
 # iac-run's trace.csv and splits.csv byte for byte.
 #   stack_restart_test.sh BUILD_DIR [SERVICE|chaos] [SEED]
 #     SERVICE: predictor (default), world_bridge, assessor or selector, killed
-#     once; shard: 3 predictor instances, one region each (R = 1), the one
+#     once (the predictor with a snapshot every 2000 steps, killed after two,
+#     the newer one then truncated: the restart names it and loads the
+#     older one, docs/distribution.md "Snapshots"); shard: 3 predictor instances, one region each (R = 1), the one
 #     the seed picks killed once; chaos: five kills, each of a service the
 #     seed picks among those four, the next one once the last restart has
 #     recovered. SEED picks the moments (and the services; default 5).
@@ -28,6 +30,7 @@ steps=15000
 kills=("$MODE")
 services=(world_bridge predictor assessor selector recorder)
 up_args=()
+[[ "$MODE" == predictor ]] && up_args=(--snapshot-every 2000)
 if [[ "$MODE" == shard ]]; then
   kills=("predictor-$((1 + SEED % 3))")
   services=(world_bridge predictor-1 predictor-2 predictor-3 assessor selector recorder)
@@ -41,6 +44,26 @@ fi
 # The pause before each kill, 0.1 to 0.6 s, picked by the seed.
 read -r -a pauses < <(awk -v s="$SEED" 'BEGIN { srand(s + 1); for (i = 0; i < 5; i++) printf "%.2f ", 0.1 + rand() / 2 }')
 
+# The predictor: two snapshots written, then as many steps as the restart
+# publishes again (64), so that the newer one is before them.
+wait_snapshots() {
+  for _ in $(seq 1 300); do
+    (($(grep -c "snapshot before step [0-9]* written" "$work/stack/logs/predictor.log") >= 2)) && break
+    sleep 0.1
+  done
+  sleep 0.5
+}
+damage_newest_snapshot() {
+  local all
+  mapfile -t all < <(ls "$work/stack/snapshots/predictor"/snapshot-*.iacsnap 2>/dev/null | sort -r)
+  ((${#all[@]} == 2)) || fail "the predictor kept ${#all[@]} snapshots, not 2: ${all[*]}"
+  truncate -s 100 "${all[0]}"
+  damaged=${all[0]}
+  older=$(basename "${all[1]}" .iacsnap)
+  older=$((10#${older#snapshot-}))
+  echo "  truncated ${damaged##*/}; the restart must load the one before step $older"
+}
+
 "${STACK[@]}" up "${up_args[@]}" --domain "$domain" --set steps=$steps --set regions.split_threshold=100 \
   --out "$work/stack" --no-dashboard --no-bridge >"$work/up.log" 2>&1 || { cat "$work/up.log"; fail "the stack did not come up"; }
 for i in "${!kills[@]}"; do
@@ -48,8 +71,10 @@ for i in "${!kills[@]}"; do
   sleep "${pauses[i]}"
   [[ -z "$(rc_of world_bridge)" ]] || fail "the run ended before kill $((i + 1)) of ${#kills[@]}"
   recovered=$(grep -c "recovered from\|resuming the run at step" "$work/stack/logs/$s.log")
+  [[ "$MODE" == predictor ]] && wait_snapshots
   kill -KILL "$(cat "$work/stack/pids/$s.pid")"
   echo "seed $SEED: kill $((i + 1)): $s"
+  [[ "$MODE" == predictor ]] && damage_newest_snapshot
   "${STACK[@]}" restart "$s" --out "$work/stack" >"$work/restart.log" 2>&1 ||
     { cat "$work/restart.log"; fail "restart $s exited with $?"; }
   # The next kill once this one has recovered (the selector: resumed).
@@ -71,6 +96,12 @@ done
 # predictor drops the equal copies without refusing them.
 if grep -h "refused iac/transition" "$work"/stack/logs/predictor*.log; then
   fail "a predictor refused a restarted world bridge's copy of a transition"
+fi
+if [[ "$MODE" == predictor ]]; then
+  grep -q "snapshot not used: $damaged: truncated" "$work/stack/logs/predictor.log" ||
+    fail "the restart did not name the truncated snapshot $damaged"
+  grep -q "recovered from .* equal the recorded ones, from the snapshot before step $older;" \
+    "$work/stack/logs/predictor.log" || fail "the restart did not recover from the snapshot before step $older"
 fi
 expect_equal_to_iac_run "$BUILD" "$work/stack" "$work"
 echo "ok: $steps steps with ${kills[*]} killed and restarted equal iac-run"
