@@ -22,10 +22,10 @@ namespace {
 
 using namespace iac;
 
-struct World {
+struct TheWorld {
   Experiment config;
   WorldSpec spec;
-  World() {
+  TheWorld() {
     config.world = WorldKind::kToyRoom;
     spec = MakeWorld(config)->spec();
   }
@@ -38,7 +38,7 @@ std::vector<float> Middle(const std::vector<Channel>& channels) {
   return v;
 }
 
-void Use(const World& w, snapshot::PredictorSnapshot s) {
+void Use(const TheWorld& w, snapshot::PredictorSnapshot s) {
   const std::string again = snapshot::Encode(s);
   Shard shard(w.spec, w.config.expert, w.config.regions, w.config.progress, ShardLayout{});
   const std::uint64_t step = s.shard.step;
@@ -65,7 +65,7 @@ void Use(const World& w, snapshot::PredictorSnapshot s) {
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
-  static const World world;
+  static const TheWorld world;
   const std::string_view bytes(reinterpret_cast<const char*>(data), size);
   try {
     Use(world, snapshot::Decode(bytes, std::size_t{16} << 20));

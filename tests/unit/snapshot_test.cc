@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <sys/mount.h>
+#include <unistd.h>
 
 #include <cstring>
 #include <fstream>
@@ -174,7 +175,8 @@ TEST_P(SnapshotFileTest, ContentThatDoesNotFitIsRefusedByTheLoad) {
 }
 
 TEST_P(SnapshotFileTest, WrittenAtomicallyTheNewestTwoKept) {
-  const fs::path dir = fs::path(testing::TempDir()) / "snapshot-files";
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("snapshot-files-" + std::to_string(::getpid()));
   fs::remove_all(dir);
   fs::create_directories(dir);
   const std::string bytes = Bytes();
@@ -213,7 +215,8 @@ TEST_P(SnapshotFileTest, WrittenAtomicallyTheNewestTwoKept) {
 // is left, and the next write that fits succeeds.
 TEST_P(SnapshotFileTest, FullDiskKeepsThePreviousSnapshot) {
   if (GetParam()) GTEST_SKIP() << "once is enough";
-  const fs::path dir = fs::path(testing::TempDir()) / "snapshot-full";
+  const fs::path dir =
+      fs::path(testing::TempDir()) / ("snapshot-full-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   if (::mount("tmpfs", dir.c_str(), "tmpfs", 0, "size=256k") != 0) {
     GTEST_SKIP() << "cannot mount a tmpfs on " << dir << ": " << std::strerror(errno);
