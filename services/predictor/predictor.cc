@@ -176,6 +176,7 @@ void Predictor::TakeSpec() {
 void Predictor::Recover() {
   const auto t0 = std::chrono::steady_clock::now();
   const RecordedRun run = ReadRunToRecover(opts_.recover_from, run_id_);
+  const double read = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const std::uint64_t n =
       RecordedRun::RequireContiguous(run.transitions, "transition", opts_.recover_from);
   const std::uint64_t known = run.errors.empty() ? 0 : run.errors.rbegin()->first + 1;
@@ -223,10 +224,10 @@ void Predictor::Recover() {
   spdlog::info(
       "recovered from {} in {:.2f} s: relearnt {} transitions, {} errors equal the recorded "
       "ones, from {}; publishing again from step {} ({} steps), and before it {} splits and the "
-      "statistics of {} regions",
+      "statistics of {} regions (the reading of the recording took {:.2f} s)",
       opts_.recover_from, secs, n - start, checked,
       start == 0 ? std::string("step 0") : "the snapshot before step " + std::to_string(start),
-      from, pending_.size(), pending_splits_.size(), pending_stats_.size());
+      from, pending_.size(), pending_splits_.size(), pending_stats_.size(), read);
 }
 
 void Predictor::FeedRecordedPeers(const RecordedRun& run) {
