@@ -5,8 +5,12 @@
 namespace iac::snapshot {
 
 Writer::Writer(std::filesystem::path dir, std::size_t keep,
-               std::function<void(const Result&)> report)
-    : dir_(std::move(dir)), keep_(keep), report_(std::move(report)), thread_([this] { Loop(); }) {}
+               std::function<void(const Result&)> report, std::uintmax_t margin)
+    : dir_(std::move(dir)),
+      keep_(keep),
+      margin_(margin),
+      report_(std::move(report)),
+      thread_([this] { Loop(); }) {}
 
 Writer::~Writer() {
   {
@@ -54,6 +58,19 @@ void Writer::Loop() {
   }
 }
 
+void Writer::CheckRoom(const std::filesystem::path& path, std::size_t bytes) const {
+  if (margin_ == 0) return;
+  std::error_code ec;
+  const std::filesystem::space_info space = std::filesystem::space(dir_, ec);
+  if (ec) return;  // the write says what is wrong
+  if (space.available < bytes + margin_) {
+    throw SnapshotError("not writing " + path.string() + ": it needs " + std::to_string(bytes) +
+                        " bytes and " + dir_.string() + " has " + std::to_string(space.available) +
+                        " free, less than that plus the " + std::to_string(margin_ >> 20) +
+                        " MiB left for the recording");
+  }
+}
+
 Writer::Result Writer::Write(const PredictorSnapshot& s) const {
   const auto t0 = std::chrono::steady_clock::now();
   Result r;
@@ -62,6 +79,7 @@ Writer::Result Writer::Write(const PredictorSnapshot& s) const {
   try {
     const std::string bytes = Encode(s);
     r.bytes = bytes.size();
+    CheckRoom(r.path, bytes.size());
     WriteAtomically(r.path, bytes);
     Prune(dir_, keep_);
   } catch (const SnapshotError& e) {

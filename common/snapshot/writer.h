@@ -28,8 +28,13 @@ class Writer {
     double seconds = 0;  // encoding and writing
     std::string error;
   };
+  // Free bytes a write leaves on the directory's file system, at least:
+  // the recording's reserve for its close on a full disk (docs/deploy.md,
+  // "A full disk") is not for snapshots.
+  static constexpr std::uintmax_t kDefaultMargin = std::uintmax_t{4} << 20;
   // `report` is called on the writer's thread, once for each snapshot.
-  Writer(std::filesystem::path dir, std::size_t keep, std::function<void(const Result&)> report);
+  Writer(std::filesystem::path dir, std::size_t keep, std::function<void(const Result&)> report,
+         std::uintmax_t margin = kDefaultMargin);
   // Finishes the write under way, if any.
   ~Writer();
   Writer(const Writer&) = delete;
@@ -46,9 +51,13 @@ class Writer {
  private:
   void Loop();
   Result Write(const PredictorSnapshot& s) const;
+  // Throws SnapshotError when writing `bytes` would leave less than the
+  // margin free.
+  void CheckRoom(const std::filesystem::path& path, std::size_t bytes) const;
 
   std::filesystem::path dir_;
   std::size_t keep_;
+  std::uintmax_t margin_;
   std::function<void(const Result&)> report_;
   mutable std::mutex mu_;
   std::condition_variable cv_;

@@ -70,10 +70,12 @@ case "$MODE" in
     fi
     out=$mnt/stack
     steps=400000
+    snapshots=(--snapshot-every 1000)  # on the same disk: they stop, the recording's reserve kept
     ;;
   kill)
     out=$work/stack
     steps=100000
+    snapshots=()
     ;;
   *)
     echo "usage: $0 BUILD_DIR full-disk|kill" >&2
@@ -89,7 +91,7 @@ sed 's|^\(recorder .*\)$|\1 --compression none --chunk-kib 16 --flush-seconds 0.
   "$ROOT/deploy/services.conf" >"$work/services.conf"
 IAC_STACK_MANIFEST=$work/services.conf IAC_BUILD_DIR=$BUILD timeout 240 "$ROOT/deploy/iac-stack" run \
   --domain "$DOMAIN" --run-id "$run" --set steps=$steps --set seed=5 --out "$out" --stall 30 \
-  --grace 3 --no-dashboard --no-bridge >"$work/run.log" 2>&1 &
+  --grace 3 --no-dashboard --no-bridge "${snapshots[@]}" >"$work/run.log" 2>&1 &
 launcher=$!
 rec=$out/$run.mcap
 
@@ -130,6 +132,18 @@ if [[ "$MODE" == full-disk ]]; then
     "$out/summary.txt" || fail "summary.txt lacks the unwritten samples: $(grep '^missed' "$out/summary.txt")"
   grep -qxF "error        recorder: ${line#*\[error\] }" "$out/summary.txt" ||
     fail "summary.txt does not quote the error: $(grep '^error' "$out/summary.txt")"
+  # The predictor's snapshots on the same disk: once too little is free, one
+  # error naming the file and why, the newest whole snapshot kept, and the
+  # predictor goes on to the end (exit 0; docs/distribution.md, "Snapshots").
+  snap=$(grep -m1 "snapshot before step [0-9]* not written" "$out/logs/predictor.log") ||
+    fail "the predictor's snapshots never failed on the full disk"
+  want="snapshot before step ([0-9]+) not written: not writing $out/snapshots/predictor/snapshot-0*([0-9]+)\.iacsnap: it needs [0-9]+ bytes and $out/snapshots/predictor has [0-9]+ free, less than that plus the 4 MiB left for the recording; the previous snapshot is kept and the run goes on"
+  [[ "$snap" =~ \[error\]\ $want$ && ${BASH_REMATCH[1]} == "${BASH_REMATCH[2]}" ]] ||
+    fail "the predictor's snapshot error is not the one expected: $snap"
+  newest=$(ls "$out/snapshots/predictor"/snapshot-*.iacsnap | sort | tail -1)
+  tail -c +13 "$newest" | zstd -tq || fail "the newest snapshot $newest is not whole"
+  [[ "$(cat "$out/rc/predictor")" == 0 ]] || fail "the predictor ended with $(cat "$out/rc/predictor")"
+  echo "the predictor's first failed snapshot: ${snap#*\[error\] }; newest kept: ${newest##*/}"
 else
   verdict=truncated
 fi

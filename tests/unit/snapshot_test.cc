@@ -223,7 +223,8 @@ TEST_P(SnapshotFileTest, FullDiskKeepsThePreviousSnapshot) {
   }
   std::vector<snapshot::Writer::Result> results;
   {
-    snapshot::Writer w(dir, 2, [&](const snapshot::Writer::Result& r) { results.push_back(r); });
+    snapshot::Writer w(
+        dir, 2, [&](const snapshot::Writer::Result& r) { results.push_back(r); }, 0);
     Shard small = NewShard();
     Learn(small, 0, 300);
     ASSERT_TRUE(w.Submit(Wrap(small)));
@@ -247,6 +248,26 @@ TEST_P(SnapshotFileTest, FullDiskKeepsThePreviousSnapshot) {
   ASSERT_EQ(listed.size(), 1u);  // 300, written twice; never 301
   EXPECT_EQ(snapshot::ReadFile(listed[0].path).shard.step, 300u);
   for (const auto& e : fs::directory_iterator(dir)) EXPECT_NE(e.path().extension(), ".tmp");
+  // With the default margin (4 MiB left free), nothing fits on 256 KiB:
+  // refused before a byte is written, saying why.
+  {
+    snapshot::Writer w(dir, 2, [&](const snapshot::Writer::Result& r) { results.push_back(r); });
+    Shard small = NewShard();
+    Learn(small, 0, 300);
+    PredictorSnapshot later = Wrap(small);
+    later.shard.step = 302;
+    ASSERT_TRUE(w.Submit(later));
+    w.Wait();
+  }
+  ASSERT_EQ(results.size(), 4u);
+  EXPECT_EQ(results[3].error.rfind(
+                "not writing " + snapshot::FileOf(dir, 302).string() + ": it needs ", 0),
+            0u)
+      << results[3].error;
+  EXPECT_NE(results[3].error.find("less than that plus the 4 MiB left for the recording"),
+            std::string::npos)
+      << results[3].error;
+  EXPECT_EQ(snapshot::List(dir).size(), 1u);
   ::umount2(dir.c_str(), MNT_DETACH);
   fs::remove_all(dir);
 }
