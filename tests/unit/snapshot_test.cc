@@ -114,6 +114,25 @@ TEST_P(SnapshotTest, LoadedAndLearntOnEqualsTheUninterruptedLearner) {
   }
 }
 
+// An instance of several is not snapshotted yet (docs/distribution.md,
+// "Snapshots"): it says so rather than save a state that may hold later steps.
+TEST_P(SnapshotTest, AnInstanceOfSeveralIsRefused) {
+  if (GetParam()) GTEST_SKIP() << "the monolithic expert cannot be shared out";
+  Shard two(spec_, config_.expert, config_.regions, config_.progress, ShardLayout{1, 2, 1});
+  EXPECT_FALSE(two.Snapshottable());
+  EXPECT_THROW(two.Save(), std::logic_error);
+  Shard one = NewShard();
+  Learn(one, 0, 100);
+  try {
+    two.Load(one.Save());
+    ADD_FAILURE() << "instance 1 of 2 loaded a snapshot";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("single predictor only, not by instance 1 of 2"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 INSTANTIATE_TEST_SUITE_P(Experts, SnapshotTest, ::testing::Values(false, true));
 
 class SnapshotFileTest : public SnapshotTest {
