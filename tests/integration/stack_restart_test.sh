@@ -44,14 +44,18 @@ fi
 # The pause before each kill, 0.1 to 0.6 s, picked by the seed.
 read -r -a pauses < <(awk -v s="$SEED" 'BEGIN { srand(s + 1); for (i = 0; i < 5; i++) printf "%.2f ", 0.1 + rand() / 2 }')
 
-# The predictor: two snapshots written, then as many steps as the restart
-# publishes again (64), so that the newer one is before them.
+# The predictor: two snapshots written, then 0.5 s without a new one (more
+# than the 64 steps the restart publishes again, which it must relearn: the
+# newest snapshot is then one it may load, and is refused only as damaged).
+written() { grep -c "snapshot before step [0-9]* written" "$work/stack/logs/predictor.log"; }
 wait_snapshots() {
-  for _ in $(seq 1 300); do
-    (($(grep -c "snapshot before step [0-9]* written" "$work/stack/logs/predictor.log") >= 2)) && break
-    sleep 0.1
+  local n
+  for _ in $(seq 1 300); do (($(written) >= 2)) && break; sleep 0.1; done
+  for _ in $(seq 1 6); do
+    n=$(written)
+    sleep 0.5
+    (($(written) == n)) && return
   done
-  sleep 0.5
 }
 damage_newest_snapshot() {
   local all
@@ -69,9 +73,9 @@ damage_newest_snapshot() {
 for i in "${!kills[@]}"; do
   s=${kills[i]}
   sleep "${pauses[i]}"
+  [[ "$MODE" == predictor ]] && wait_snapshots
   [[ -z "$(rc_of world_bridge)" ]] || fail "the run ended before kill $((i + 1)) of ${#kills[@]}"
   recovered=$(grep -c "recovered from\|resuming the run at step" "$work/stack/logs/$s.log")
-  [[ "$MODE" == predictor ]] && wait_snapshots
   kill -KILL "$(cat "$work/stack/pids/$s.pid")"
   echo "seed $SEED: kill $((i + 1)): $s"
   [[ "$MODE" == predictor ]] && damage_newest_snapshot
