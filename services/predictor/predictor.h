@@ -28,8 +28,8 @@ struct RecordedRun;
 // --snapshot-dir and --snapshot-every (docs/distribution.md, "Snapshots").
 struct SnapshotOptions {
   // Steps between two snapshots: each costs a copy of the learning state
-  // on the step loop (about 1 ms a million floats) and a write off it; a
-  // restart relearns at most twice as many steps (docs/distribution.md).
+  // on the step loop (about 5 ms at 200,000 exemplars) and a write off it;
+  // a restart relearns at most twice as many steps (docs/distribution.md).
   static constexpr std::uint64_t kDefaultEvery = 10000;
   std::filesystem::path dir;  // empty: no snapshots
   std::uint64_t every = kDefaultEvery;
