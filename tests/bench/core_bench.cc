@@ -1,6 +1,7 @@
 // Benchmarks of the IAC core: predict + insert in a tree of 1 k to
 // 3 M exemplars of 8 and 20 floats, action choice among K candidates, memory
-// per exemplar, and whole toy-room steps. Run: deploy/bootstrap.sh bench.
+// per exemplar, whole toy-room steps, and a predictor snapshot's copy and
+// encoding. Run: deploy/bootstrap.sh bench.
 #include <benchmark/benchmark.h>
 #include <malloc.h>
 
@@ -10,6 +11,7 @@
 #include "common/iac/learner.h"
 #include "common/iac/policy.h"
 #include "common/runner/runner.h"
+#include "common/snapshot/snapshot.h"
 
 namespace iac {
 namespace {
@@ -179,6 +181,44 @@ BENCHMARK(BM_ToyRoomRun)
     ->ArgName("steps")
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
+    ->ReportAggregatesOnly(true);
+
+void BM_SnapshotSave(benchmark::State& state) {
+  // A predictor's snapshot (docs/distribution.md, "Snapshots"): the copy of
+  // a learner of N exemplars of 8 floats that the step loop makes
+  // (Learner::Save), and its encoding into the file's bytes, which the
+  // writer's thread makes (snapshot::Encode: protobuf, zstd level 1).
+  const WorldSpec spec = SyntheticSpec(8);
+  Learner learner(spec, ExpertParams{}, RegionParams{}, ProgressParams{});
+  Rng rng(5);
+  std::vector<float> sm(spec.sm_dim()), y(spec.sensor_dim());
+  for (std::int64_t t = 0; t < state.range(0); ++t) {
+    Exemplar(spec, rng, sm, y);
+    learner.Learn(sm, y, static_cast<std::uint64_t>(t));
+  }
+  const bool encode = state.range(1) != 0;
+  std::size_t bytes = 0;
+  for (auto _ : state) {
+    snapshot::PredictorSnapshot p;
+    p.shard.learner = learner.Save();
+    if (encode) {
+      for (const SplitEvent& e : p.shard.learner.splits) {
+        (void)e;
+        p.shard.left_owners.push_back({1});
+        p.shard.right_owners.push_back({1});
+      }
+      bytes = snapshot::Encode(p).size();
+    }
+    benchmark::DoNotOptimize(p);
+  }
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+BENCHMARK(BM_SnapshotSave)
+    ->Args({200000, 0})
+    ->Args({200000, 1})
+    ->ArgNames({"exemplars", "encode"})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
 }  // namespace
