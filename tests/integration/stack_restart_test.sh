@@ -6,7 +6,7 @@
 # iac-run's trace.csv and splits.csv byte for byte.
 #   stack_restart_test.sh BUILD_DIR [SERVICE|chaos] [SEED]
 #     SERVICE: predictor (default), world_bridge, assessor or selector, killed
-#     once (the predictor with a snapshot every 2000 steps, killed after two,
+#     once (the predictor with a snapshot every 1000 steps, killed after three,
 #     the newer one then truncated: the restart names it and loads the
 #     older one, docs/distribution.md "Snapshots"); shard: 3 predictor instances, one region each (R = 1), the one
 #     the seed picks killed once; chaos: five kills, each of a service the
@@ -30,7 +30,7 @@ steps=15000
 kills=("$MODE")
 services=(world_bridge predictor assessor selector recorder)
 up_args=()
-[[ "$MODE" == predictor ]] && up_args=(--snapshot-every 2000)
+[[ "$MODE" == predictor ]] && up_args=(--snapshot-every 1000)
 if [[ "$MODE" == shard ]]; then
   kills=("predictor-$((1 + SEED % 3))")
   services=(world_bridge predictor-1 predictor-2 predictor-3 assessor selector recorder)
@@ -44,18 +44,19 @@ fi
 # The pause before each kill, 0.1 to 0.6 s, picked by the seed.
 read -r -a pauses < <(awk -v s="$SEED" 'BEGIN { srand(s + 1); for (i = 0; i < 5; i++) printf "%.2f ", 0.1 + rand() / 2 }')
 
-# The predictor: two snapshots written, then 0.5 s without a new one (more
-# than the 64 steps the restart publishes again, which it must relearn: the
-# newest snapshot is then one it may load, and is refused only as damaged).
-written() { grep -c "snapshot before step [0-9]* written" "$work/stack/logs/predictor.log"; }
+# The predictor: three snapshots written, then some 300 steps more (at the
+# rate between the last two), more than the 64 the restart publishes again and
+# must relearn: the newest snapshot is then one it may load, and is refused
+# only as damaged; and far from the next snapshot, 1000 steps on.
+written() { grep "snapshot before step [0-9]* written" "$work/stack/logs/predictor.log"; }
 wait_snapshots() {
-  local n
-  for _ in $(seq 1 300); do (($(written) >= 2)) && break; sleep 0.1; done
-  for _ in $(seq 1 6); do
-    n=$(written)
-    sleep 0.5
-    (($(written) == n)) && return
-  done
+  local pause n
+  for _ in $(seq 1 300); do (($(written | wc -l) >= 2)) && break; sleep 0.1; done
+  n=$(written | wc -l)  # and one more, so that the pause starts at a write
+  for _ in $(seq 1 1500); do (($(written | wc -l) > n)) && break; sleep 0.02; done
+  pause=$(written | tail -2 | sed 's/^\[\([0-9:.]*\)\].*/\1/' |
+    awk -F: '{ t[NR] = $1 * 3600 + $2 * 60 + $3 } END { printf "%.3f", (t[2] - t[1]) * 300 / 1000 }')
+  sleep "$pause"
 }
 damage_newest_snapshot() {
   local all
