@@ -35,6 +35,34 @@ TestSet MakeZoneTestSet(const ToyRoomParams& params, std::uint64_t seed, std::si
   return set;
 }
 
+TestSet MakeOpenRoomTestSet(const DoorRoomParams& params, std::uint64_t seed, std::size_t size) {
+  if (size == 0) throw std::invalid_argument("test set size must be at least 1");
+  DoorRoom world(params);
+  world.Reset(seed);
+  const WorldSpec& spec = world.spec();
+  const std::vector<float> pull{0.0f, static_cast<float>((params.lever_lo + params.lever_hi) / 2),
+                                0.0f};
+  world.Act(pull);
+  Rng rng(seed, 3);
+  TestSet set;
+  set.sm_dim = spec.sm_dim();
+  set.sensor_dim = spec.sensor_dim();
+  const auto room_lo = static_cast<float>(params.hall_share);
+  std::vector<float> m(spec.motor_dim());
+  for (std::size_t i = 0; i < size; ++i) {
+    m[0] = std::max(room_lo, static_cast<float>(rng.Uniform(params.hall_share, 1.0)));
+    m[1] = static_cast<float>(rng.Uniform());
+    m[2] = static_cast<float>(rng.Uniform());
+    set.rows.insert(set.rows.end(), m.begin(), m.end());
+    const auto s = world.sensors();
+    set.rows.insert(set.rows.end(), s.begin(), s.end());
+    world.Act(m);
+    const auto next = world.sensors();
+    set.rows.insert(set.rows.end(), next.begin(), next.end());
+  }
+  return set;
+}
+
 double TestMse(const Learner& learner, const TestSet& set) {
   const std::size_t stride = set.sm_dim + set.sensor_dim;
   const std::size_t n = set.size();

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "common/iac/learner.h"
+#include "common/worlds/door_room.h"
 #include "common/worlds/toy_room.h"
 
 namespace iac::analysis {
@@ -32,6 +33,12 @@ struct TestSet {
 // kept. Throws std::invalid_argument for size 0 or a zone outside 0..2.
 TestSet MakeZoneTestSet(const ToyRoomParams& params, std::uint64_t seed, std::size_t size,
                         int zone = 1);
+
+// Transitions of the door room's room with the door open, the area a learner
+// can make progress in only after pulling the lever: the lever pulled once,
+// then `size` uniform random room actions from Rng(seed, 3), each row
+// (SM(t), S(t+1)). Throws std::invalid_argument for size 0.
+TestSet MakeOpenRoomTestSet(const DoorRoomParams& params, std::uint64_t seed, std::size_t size);
 
 // The mean squared error ||S(t+1) - S̃(t+1)||² of the learner's predictions
 // over the test set; the learner is only read (frozen).

@@ -32,7 +32,9 @@ std::string Join(const std::string& prefix, const std::string& name) {
   return prefix.empty() ? name : prefix + "." + name;
 }
 
-bool Known(WorldKind w) { return w == WorldKind::kToyRoom || w == WorldKind::kPlayground; }
+bool Known(WorldKind w) {
+  return w == WorldKind::kToyRoom || w == WorldKind::kPlayground || w == WorldKind::kDoorRoom;
+}
 
 std::string UnknownValue(WorldKind w) {
   return "unknown value " + std::to_string(static_cast<int>(w));
@@ -63,6 +65,8 @@ config::Policy::Kind ToProto(PolicyKind k) {
       return config::Policy::RANDOM;
     case PolicyKind::kGlobalProgress:
       return config::Policy::GLOBAL_PROGRESS;
+    case PolicyKind::kQLearning:
+      return config::Policy::Q_LEARNING;
   }
   Fail("policy.kind", "unknown value " + std::to_string(static_cast<int>(k)));
 }
@@ -133,6 +137,9 @@ void FromProto(config::Policy::Kind k, PolicyKind& out) {
       return;
     case config::Policy::GLOBAL_PROGRESS:
       out = PolicyKind::kGlobalProgress;
+      return;
+    case config::Policy::Q_LEARNING:
+      out = PolicyKind::kQLearning;
       return;
     default:
       break;
@@ -416,6 +423,14 @@ void Put(const PlaygroundParams& q, config::Playground& g) {
   g.set_spontaneous_oscillation(q.spontaneous_oscillation);
 }
 
+void Put(const DoorRoomParams& q, config::DoorRoom& d) {
+  d.set_hall_share(q.hall_share);
+  d.set_lever_lo(q.lever_lo);
+  d.set_lever_hi(q.lever_hi);
+  d.set_light_amplitude(q.light_amplitude);
+  d.set_light_cycles(q.light_cycles);
+}
+
 void Put(const ExpertParams& q, config::Expert& x) {
   x.set_kind(ToProto(q.kind));
   x.set_k(q.k);
@@ -434,6 +449,8 @@ void Put(const PolicyParams& q, config::Policy& y) {
   y.set_selection(ToProto(q.selection));
   y.set_temperature(q.temperature);
   y.set_stale_halflife(q.stale_halflife);
+  y.set_discount(q.discount);
+  y.set_learning_rate(q.learning_rate);
 }
 
 void Take(const config::ToyRoom& t, ToyRoomParams& q) {
@@ -456,6 +473,14 @@ void Take(const config::Playground& g, PlaygroundParams& q) {
   if (g.has_bash_tolerance()) q.bash_tolerance = g.bash_tolerance();
   if (g.has_bash_min_strength()) q.bash_min_strength = g.bash_min_strength();
   if (g.has_spontaneous_oscillation()) q.spontaneous_oscillation = g.spontaneous_oscillation();
+}
+
+void Take(const config::DoorRoom& d, DoorRoomParams& q) {
+  if (d.has_hall_share()) q.hall_share = d.hall_share();
+  if (d.has_lever_lo()) q.lever_lo = d.lever_lo();
+  if (d.has_lever_hi()) q.lever_hi = d.lever_hi();
+  if (d.has_light_amplitude()) q.light_amplitude = d.light_amplitude();
+  if (d.has_light_cycles()) q.light_cycles = d.light_cycles();
 }
 
 void Take(const config::Expert& x, ExpertParams& q) {
@@ -490,6 +515,8 @@ void Take(const config::Policy& y, PolicyParams& q) {
   FromProto(y.selection(), q.selection);
   if (y.has_temperature()) q.temperature = y.temperature();
   if (y.has_stale_halflife()) q.stale_halflife = static_cast<std::size_t>(y.stale_halflife());
+  if (y.has_discount()) q.discount = y.discount();
+  if (y.has_learning_rate()) q.learning_rate = y.learning_rate();
 }
 
 // ---------------------------------------------------------------------------
@@ -523,6 +550,8 @@ std::string_view ToString(WorldKind world) {
       return "toy_room";
     case WorldKind::kPlayground:
       return "playground";
+    case WorldKind::kDoorRoom:
+      return "door_room";
   }
   return "unknown";
 }
@@ -530,7 +559,9 @@ std::string_view ToString(WorldKind world) {
 WorldKind ParseWorldKind(std::string_view name) {
   if (name == ToString(WorldKind::kToyRoom)) return WorldKind::kToyRoom;
   if (name == ToString(WorldKind::kPlayground)) return WorldKind::kPlayground;
-  Fail("world", "unknown world \"" + std::string(name) + "\" (expected toy_room or playground)");
+  if (name == ToString(WorldKind::kDoorRoom)) return WorldKind::kDoorRoom;
+  Fail("world",
+       "unknown world \"" + std::string(name) + "\" (expected toy_room, playground or door_room)");
 }
 
 config::ExperimentConfig ToProto(const Experiment& e) {
@@ -539,6 +570,7 @@ config::ExperimentConfig ToProto(const Experiment& e) {
   p.set_world(std::string(ToString(e.world)));
   Put(e.toy_room, *p.mutable_toy_room());
   Put(e.playground, *p.mutable_playground());
+  Put(e.door_room, *p.mutable_door_room());
   Put(e.expert, *p.mutable_expert());
   p.mutable_regions()->set_split_threshold(e.regions.split_threshold);
   p.mutable_regions()->set_min_child_size(e.regions.min_child_size);
@@ -558,6 +590,7 @@ Experiment FromProto(const config::ExperimentConfig& p) {
   if (p.has_world()) e.world = ParseWorldKind(p.world());
   if (p.has_toy_room()) Take(p.toy_room(), e.toy_room);
   if (p.has_playground()) Take(p.playground(), e.playground);
+  if (p.has_door_room()) Take(p.door_room(), e.door_room);
   if (p.has_expert()) Take(p.expert(), e.expert);
   if (p.has_regions()) Take(p.regions(), e.regions);
   if (p.has_progress()) Take(p.progress(), e.progress);
@@ -579,6 +612,7 @@ std::optional<ParamError> Invalid(const Experiment& e) {
   // Both worlds' parameters, whichever world runs.
   if (auto err = Within("toy_room", Invalid(e.toy_room))) return err;
   if (auto err = Within("playground", Invalid(e.playground))) return err;
+  if (auto err = Within("door_room", Invalid(e.door_room))) return err;
   return Within("policy", InvalidFor(e.policy, MakeWorld(e)->spec()));
 }
 
@@ -637,6 +671,11 @@ std::unique_ptr<World> MakeWorld(const Experiment& e) {
         Fail(err->field, err->reason);
       }
       return std::make_unique<Playground>(e.playground);
+    case WorldKind::kDoorRoom:
+      if (const auto err = Within("door_room", Invalid(e.door_room))) {
+        Fail(err->field, err->reason);
+      }
+      return std::make_unique<DoorRoom>(e.door_room);
   }
   Fail("world", UnknownValue(e.world));
 }

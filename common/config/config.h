@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "common/iac/params.h"
+#include "common/worlds/door_room.h"
 #include "common/worlds/playground.h"
 #include "common/worlds/toy_room.h"
 #include "common/worlds/world.h"
@@ -49,10 +50,10 @@ inline bool operator==(const ProgressParams& a, const ProgressParams& b) {
   return std::tie(s1, w1) == std::tie(s2, w2);
 }
 inline bool operator==(const PolicyParams& a, const PolicyParams& b) {
-  const auto& [k1, e1, c1, ab1, pw1, sw1, gm1, sl1, t1, h1] = a;
-  const auto& [k2, e2, c2, ab2, pw2, sw2, gm2, sl2, t2, h2] = b;
-  return std::tie(k1, e1, c1, ab1, pw1, sw1, gm1, sl1, t1, h1) ==
-         std::tie(k2, e2, c2, ab2, pw2, sw2, gm2, sl2, t2, h2);
+  const auto& [k1, e1, c1, ab1, pw1, sw1, gm1, sl1, t1, h1, d1, l1] = a;
+  const auto& [k2, e2, c2, ab2, pw2, sw2, gm2, sl2, t2, h2, d2, l2] = b;
+  return std::tie(k1, e1, c1, ab1, pw1, sw1, gm1, sl1, t1, h1, d1, l1) ==
+         std::tie(k2, e2, c2, ab2, pw2, sw2, gm2, sl2, t2, h2, d2, l2);
 }
 inline bool operator==(const ToyRoomParams& a, const ToyRoomParams& b) {
   const auto& [u1, m1, s1, t1, n1] = a;
@@ -66,17 +67,24 @@ inline bool operator==(const PlaygroundParams& a, const PlaygroundParams& b) {
          std::tie(a2, b2, c2, d2, e2, f2, g2, h2, i2, j2, k2);
 }
 
+inline bool operator==(const DoorRoomParams& a, const DoorRoomParams& b) {
+  const auto& [h1, l1, u1, a1, c1] = a;
+  const auto& [h2, l2, u2, a2, c2] = b;
+  return std::tie(h1, l1, u1, a1, c1) == std::tie(h2, l2, u2, a2, c2);
+}
+
 // The simulated worlds a config can name.
 enum class WorldKind {
   kToyRoom,     // "toy_room": paper §6 (common/worlds/toy_room.h)
   kPlayground,  // "playground": paper §7 (common/worlds/playground.h)
+  kDoorRoom,    // "door_room": a world with memory (common/worlds/door_room.h)
 };
 
-// The world's name in the JSON config and in its WorldSpec: "toy_room" or
-// "playground" ("unknown" for a value outside the enum).
+// The world's name in the JSON config and in its WorldSpec: "toy_room",
+// "playground" or "door_room" ("unknown" for a value outside the enum).
 std::string_view ToString(WorldKind world);
 // The world named `name`; throws ConfigError on "world" for any other name:
-// unknown world "<name>" (expected toy_room or playground).
+// unknown world "<name>" (expected toy_room, playground or door_room).
 WorldKind ParseWorldKind(std::string_view name);
 
 // Everything one experiment needs: the world, the learner's parameters, and
@@ -85,6 +93,7 @@ struct Experiment {
   WorldKind world = WorldKind::kToyRoom;
   ToyRoomParams toy_room;
   PlaygroundParams playground;
+  DoorRoomParams door_room;
   ExpertParams expert;
   RegionParams regions;
   ProgressParams progress;
@@ -132,7 +141,7 @@ Experiment LoadExperiment(const std::optional<std::filesystem::path>& file,
 // ("progress.smoothing"), or nothing; the ranges are in
 // docs/configuration.md. In order: world, steps, runs, output, then each
 // struct's own Invalid() (expert, regions, progress, policy, toy_room and
-// playground, both worlds whichever one runs), then whether
+// playground and door_room, every world whichever one runs), then whether
 // policy.sensor_weights fits the configured world.
 std::optional<ParamError> Invalid(const Experiment& e);
 
@@ -156,7 +165,7 @@ Experiment FromProto(const config::ExperimentConfig& proto);
 // A fresh world of the configured kind with its parameters (not yet Reset).
 // Throws ConfigError if `e.world` is outside the enum or the world's
 // parameters are out of range (Invalid, on "toy_room.<field>" or
-// "playground.<field>").
+// "playground.<field>", "door_room.<field>").
 std::unique_ptr<World> MakeWorld(const Experiment& e);
 
 }  // namespace iac

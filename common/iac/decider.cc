@@ -67,6 +67,11 @@ void Decider::Resume(const ResumePoint& p) {
                              ": the GLOBAL_PROGRESS policy's memory of recent errors is on no "
                              "topic (a restarted selector resumes IAC, MAX and RANDOM runs)");
   }
+  if (policy_.params().kind == PolicyKind::kQLearning) {
+    throw std::runtime_error("cannot resume the run at step " + std::to_string(p.step) +
+                             ": the Q_LEARNING policy's action values are on no topic (a "
+                             "restarted selector resumes IAC, MAX and RANDOM runs)");
+  }
   Partition partition;
   for (const SplitEvent& s : p.splits) partition.Apply(s);
   // Without values (a free-running resume, which takes them as they come)

@@ -54,7 +54,8 @@ class Decider {
   // visits where they were. Throws std::invalid_argument if the history is
   // inconsistent (a split of a region that is not a leaf, a value of a
   // region that is not one), std::runtime_error for GLOBAL_PROGRESS, whose
-  // memory of recent errors is on no topic.
+  // memory of recent errors is on no topic, and for Q_LEARNING, whose
+  // action values are on none either.
   void Resume(const ResumePoint& p);
 
   const Partition& partition() const { return partition_; }

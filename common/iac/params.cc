@@ -32,6 +32,7 @@ bool Known(PolicyKind k) {
     case PolicyKind::kMax:
     case PolicyKind::kRandom:
     case PolicyKind::kGlobalProgress:
+    case PolicyKind::kQLearning:
       return true;
   }
   return false;
@@ -62,6 +63,8 @@ Result NonFinitePolicy(const PolicyParams& p) {
       return e;
     }
   }
+  if (auto e = NonFinite("discount", p.discount)) return e;
+  if (auto e = NonFinite("learning_rate", p.learning_rate)) return e;
   return NonFinite("temperature", p.temperature);
 }
 
@@ -136,6 +139,12 @@ std::optional<ParamError> Invalid(const PolicyParams& p) {
   if (p.stale_halflife > kMaxStaleHalflife) {
     return Bad("stale_halflife",
                "must be at most " + std::to_string(kMaxStaleHalflife) + Got(p.stale_halflife));
+  }
+  if (!(p.discount >= 0.0 && p.discount < 1.0)) {
+    return Bad("discount", "must be in [0, 1), got " + FormatParam(p.discount));
+  }
+  if (!(p.learning_rate > 0.0 && p.learning_rate <= 1.0)) {
+    return Bad("learning_rate", "must be in (0, 1], got " + FormatParam(p.learning_rate));
   }
   return std::nullopt;
 }

@@ -88,6 +88,7 @@ enum class PolicyKind {
   kMax,             // max mean error <e> of the candidate's region (§6.5)
   kRandom,          // uniform random action (§6.5)
   kGlobalProgress,  // group 2 of §3: progress of one global error curve
+  kQLearning,       // §4.6's extension: Q-learning with learning progress as the reward
 };
 
 // How a candidate is picked from the candidates' values (the study's
@@ -120,6 +121,10 @@ struct PolicyParams {
   // Stale progress: a region's value is multiplied by 2^(-age / half-life),
   // age = steps since the policy last chose an action in it. 0 = off (paper).
   std::size_t stale_halflife = 0;
+  // kQLearning (docs/algorithm.md): the discount γ of future progress, in
+  // [0, 1), and the learning rate α of the Q update, in (0, 1].
+  double discount = 0.9;
+  double learning_rate = 0.1;
 };
 
 // The ranges of PolicyParams.
@@ -129,7 +134,8 @@ inline constexpr std::size_t kMaxStaleHalflife = 100000000;
 // The first field of `p` out of range, or nothing: kind or selection
 // outside its enum, then a double not finite, then epsilon outside [0, 1],
 // candidates outside [1, kMaxCandidates], global_memory < 1, temperature
-// <= 0, stale_halflife above kMaxStaleHalflife. Whether
+// <= 0, stale_halflife above kMaxStaleHalflife, discount outside [0, 1),
+// learning_rate outside (0, 1]. Whether
 // sensor_weights fits a world is InvalidFor in common/iac/policy.h.
 std::optional<ParamError> Invalid(const PolicyParams& p);
 

@@ -29,8 +29,10 @@ Policy::Policy(const PolicyParams& params, const ProgressParams& progress, const
   if (const auto e = InvalidFor(params, spec)) {
     throw std::invalid_argument("policy." + e->field + ": " + e->reason);
   }
-  plain_progress_ = params.kind == PolicyKind::kIac && !params.absolute_progress &&
-                    params.progress_weight == 1.0 && params.sensor_weights.empty();
+  const bool progress_reward =
+      params.kind == PolicyKind::kIac || params.kind == PolicyKind::kQLearning;
+  plain_progress_ = progress_reward && !params.absolute_progress && params.progress_weight == 1.0 &&
+                    params.sensor_weights.empty();
   candidate_.resize(spec.sm_dim());
   best_.resize(spec.motor_dim());
 }
@@ -172,6 +174,67 @@ void Policy::ChooseArgmax(const Partition& partition, const ProgressTable& value
   if (stale) last_visit_[out.region] = clock_;
 }
 
+double& Policy::QOf(const Partition& partition, RegionId id) {
+  if (const auto it = q_.find(id); it != q_.end()) return it->second;
+  double inherited = 0.0;
+  for (RegionId a = id; a != partition.Parent(a);) {
+    a = partition.Parent(a);
+    if (const auto it = q_.find(a); it != q_.end()) {
+      inherited = it->second;
+      break;
+    }
+  }
+  return q_[id] = inherited;
+}
+
+void Policy::UpdateQ(const Partition& partition, const ProgressTable& values, double next_best) {
+  const RegionId r = partition.Locate(last_sm_);
+  double& q = QOf(partition, r);
+  const double reward = Value(values.at(r));
+  q += params_.learning_rate * (reward + params_.discount * next_best - q);
+}
+
+void Policy::ChooseQ(const Partition& partition, const ProgressTable& values, bool random,
+                     Decision& out) {
+  const std::size_t md = spec_.motor_dim();
+  const std::span<float> m(candidate_.data(), md);
+  const std::size_t k = params_.candidates;
+  all_motors_.resize(k * md);
+  all_regions_.resize(k);
+  double next_best = -std::numeric_limits<double>::infinity();
+  for (std::size_t c = 0; c < k; ++c) {
+    sampler_.Sample(rng_, m);
+    all_regions_[c] = partition.Locate(candidate_);
+    next_best = std::max(next_best, QOf(partition, all_regions_[c]));
+    std::copy(m.begin(), m.end(), all_motors_.begin() + static_cast<std::ptrdiff_t>(c * md));
+  }
+  if (has_last_) UpdateQ(partition, values, next_best);
+  std::size_t pick = 0;
+  if (random) {
+    pick = static_cast<std::size_t>(rng_.Below(k));
+  } else {
+    double best = -std::numeric_limits<double>::infinity();
+    std::uint64_t ties = 0;
+    for (std::size_t c = 0; c < k; ++c) {
+      const double v = q_.at(all_regions_[c]);  // after the update
+      if (v > best) {
+        best = v;
+        ties = 1;
+        pick = c;
+      } else if (v == best && rng_.Below(++ties) == 0) {
+        pick = c;
+      }
+    }
+  }
+  std::copy_n(all_motors_.begin() + static_cast<std::ptrdiff_t>(pick * md), md, out.action.begin());
+  out.greedy = !random;
+  out.region = all_regions_[pick];
+  out.expected_reward = q_.at(out.region);
+  last_sm_.assign(candidate_.begin(), candidate_.end());
+  std::copy_n(out.action.begin(), md, last_sm_.begin());
+  has_last_ = true;
+}
+
 void Policy::Choose(const Partition& partition, const ProgressTable& values,
                     std::span<const float> s, Decision& out) {
   spec_.CheckSensors(s);
@@ -180,6 +243,11 @@ void Policy::Choose(const Partition& partition, const ProgressTable& values,
   std::copy(s.begin(), s.end(), candidate_.begin() + static_cast<std::ptrdiff_t>(md));
 
   ++clock_;
+  if (params_.kind == PolicyKind::kQLearning) {
+    const bool random = rng_.Bernoulli(params_.epsilon);
+    ChooseQ(partition, values, random, out);
+    return;
+  }
   const bool stale = params_.stale_halflife > 0 && params_.kind != PolicyKind::kGlobalProgress &&
                      params_.kind != PolicyKind::kRandom;
   // RANDOM draws no ε coin.

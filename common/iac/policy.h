@@ -1,12 +1,14 @@
 // Action selection (paper §4.6): K candidate actions, each valued by the
 // region its SM would fall in; IAC takes the one of highest expected learning
 // progress, with ε-greedy random actions. Also the baselines MAX and RANDOM of
-// §6.5 and the group-2 global-progress drive of §3.2.
+// §6.5, the group-2 global-progress drive of §3.2, and §4.6's Q-learning over
+// learning progress (docs/algorithm.md defines its state, action and reward).
 #pragma once
 
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <unordered_map>
 #include <vector>
 
 #include "common/iac/expert.h"
@@ -69,6 +71,11 @@ class Policy {
   static std::size_t DrawIndex(std::span<const double> values, SelectionRule rule,
                                double temperature, Rng& rng);
 
+  // Q_LEARNING: the action value Q(R) of each region seen so far (a region
+  // is first seen when a candidate or the last SM falls in it, and starts
+  // with its nearest seen ancestor's value, 0 for none).
+  const std::unordered_map<RegionId, double>& q_values() const { return q_; }
+
  private:
   double Value(const RegionValue& v) const;
   // 2^(-age / stale_halflife) for region `id`; registers unseen regions.
@@ -87,6 +94,15 @@ class Policy {
                     Decision& out);
   void ChooseArgmax(const Partition& partition, const ProgressTable& values, bool stale,
                     Decision& out);
+  // Q_LEARNING: K candidates valued by Q; the update of the last step's
+  // Q(R) with the reward of its region and the candidates' best Q; then
+  // the argmax (ties at random), or, if `random`, a uniform candidate.
+  void ChooseQ(const Partition& partition, const ProgressTable& values, bool random, Decision& out);
+  // Q(id), registering an unseen region with its nearest seen ancestor's Q.
+  double& QOf(const Partition& partition, RegionId id);
+  // Q(R) += α (reward(R) + γ next_best − Q(R)), R the leaf now holding the
+  // last SM.
+  void UpdateQ(const Partition& partition, const ProgressTable& values, double next_best);
 
   PolicyParams params_;
   bool plain_progress_ = false;  // the paper's reward: the signed LP alone
@@ -108,6 +124,10 @@ class Policy {
   // Stale progress: the step at which the policy last chose in each region.
   std::uint64_t clock_ = 0;
   std::vector<std::uint64_t> last_visit_;
+  // Q_LEARNING: Q per region, and the SM of the last decision.
+  std::unordered_map<RegionId, double> q_;
+  std::vector<float> last_sm_;
+  bool has_last_ = false;
 };
 
 }  // namespace iac

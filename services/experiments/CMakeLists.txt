@@ -1,5 +1,5 @@
 add_library(iac_experiments
-  analyse.cc batch.cc experiments.cc format.cc playground.cc playground_report.cc study.cc
+  analyse.cc batch.cc door.cc door_report.cc experiments.cc format.cc playground.cc playground_report.cc study.cc
   study_report.cc study_settings.cc summary.cc toy_room.cc toy_room_report.cc)
 target_link_libraries(iac_experiments PUBLIC iac_analysis iac_runner PRIVATE iac_warnings)
 add_executable(iac-experiment main.cc)

@@ -14,14 +14,21 @@ namespace {
 // Keeps the labels of each step (and forwards to a file writer, if any).
 class LabelSink final : public TraceSink {
  public:
-  LabelSink(RunRecord& rec, const std::vector<std::string>& names, TraceSink* next) : next_(next) {
+  // Reserves `steps` labels for each label it keeps.
+  LabelSink(RunRecord& rec, const std::vector<std::string>& names, std::uint64_t steps,
+            TraceSink* next)
+      : next_(next) {
     for (const std::string& n : names) {
       if (n == "zone") slots_.push_back(&rec.zone);
       else if (n == "kind") slots_.push_back(&rec.kind);
       else if (n == "gaze") slots_.push_back(&rec.gaze);
       else if (n == "bite") slots_.push_back(&rec.bite);
       else if (n == "bash") slots_.push_back(&rec.bash);
+      else if (n == "area") slots_.push_back(&rec.area);
+      else if (n == "door") slots_.push_back(&rec.door);
+      else if (n == "open_room") slots_.push_back(&rec.open_room);
       else slots_.push_back(nullptr);
+      if (slots_.back()) slots_.back()->reserve(steps);
     }
   }
   void OnStep(const StepRow& row) override {
@@ -46,16 +53,19 @@ RunRecord RunOne(const Experiment& config, std::uint64_t seed, const analysis::T
   rec.seed = seed;
   Runner runner(config, seed);
   const auto names = runner.world().LabelNames();
-  for (auto* v : {&rec.zone, &rec.kind, &rec.gaze, &rec.bite, &rec.bash}) v->reserve(config.steps);
   if (test) {
     runner.SetEvaluator(period, [&rec, test](std::uint64_t, const Learner& l) {
       rec.mse.push_back(analysis::TestMse(l, *test));
     });
   }
-  LabelSink sink(rec, names, file);
+  LabelSink sink(rec, names, config.steps, file);
   RunStats stats = runner.Run(&sink, progress);
   rec.seconds = stats.seconds;
   rec.regions = stats.regions;
+  rec.splits = stats.splits.size();
+  for (const SplitEvent& s : stats.splits) {
+    if (s.left_count == 1 || s.right_count == 1) ++rec.single_cuts;
+  }
   if (stats_out) *stats_out = std::move(stats);
   return rec;
 }

@@ -19,7 +19,10 @@ struct RunRecord {
   std::size_t regions = 0;
   std::vector<int> zone;                    // toy room: label per step
   std::vector<int> kind, gaze, bite, bash;  // playground: labels per step
-  std::vector<double> mse;  // toy room: f2 test MSE every eval_period actions, from 0
+  std::vector<int> area, door, open_room;   // door room: labels per step
+  std::vector<double> mse;                  // test-set MSE every eval_period actions, from 0
+  std::size_t splits = 0;
+  std::size_t single_cuts = 0;  // splits that left one exemplar on a side
 };
 
 struct BatchOptions {
@@ -27,7 +30,7 @@ struct BatchOptions {
   std::uint64_t first_seed = 1;
   unsigned threads = 2;
   std::string label;                        // shown in the progress line
-  const analysis::TestSet* test = nullptr;  // toy room: evaluate on it
+  const analysis::TestSet* test = nullptr;  // evaluate on it (toy room, door room)
   std::uint64_t eval_period = 100;
   bool progress = true;
 };

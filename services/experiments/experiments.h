@@ -49,6 +49,15 @@ struct StudyOptions : CommonOptions {
 };
 int Study(const StudyOptions& o);
 
+struct DoorOptions : CommonOptions {
+  std::uint32_t runs = 30;
+  std::uint64_t steps = 5000;
+  std::vector<std::string> policies{"IAC", "Q_LEARNING", "RANDOM"};
+  std::string only;  // run only settings whose name contains this
+};
+// The door room (docs/study.md): door.md, runs.csv, curves.csv.
+int DoorExperiment(const DoorOptions& o);
+
 // Reads trace.csv of a runner-layout folder (iac-run, or iac-tool export
 // --runner-layout) and writes the observer's measures beside it: zone shares
 // and shift (toy room), or curves' peaks.csv and table1.json (playground).

@@ -32,8 +32,9 @@ struct Commands {
   ToyRoomOptions toy;
   PlaygroundOptions play;
   StudyOptions study;
+  DoorOptions door;
   std::string analyse_dir;
-  CLI::App *t = nullptr, *p = nullptr, *s = nullptr, *a = nullptr;
+  CLI::App *t = nullptr, *p = nullptr, *s = nullptr, *d = nullptr, *a = nullptr;
 };
 
 void AddCommands(CLI::App& app, Commands& c) {
@@ -43,6 +44,8 @@ void AddCommands(CLI::App& app, Commands& c) {
   c.p = app.add_subcommand("playground",
                            "Experiment 2: Fig. 8 of a typical run, Table 1 over the runs");
   c.s = app.add_subcommand("study", "the sweeps of docs/study.md");
+  c.d = app.add_subcommand("door",
+                           "the door room: IAC, Q_LEARNING and RANDOM in a world with memory");
   c.a = app.add_subcommand("analyse", "measures of one runner-layout folder (trace.csv)");
   c.a->add_option("dir", c.analyse_dir, "folder with trace.csv")
       ->required()
@@ -50,6 +53,11 @@ void AddCommands(CLI::App& app, Commands& c) {
   AddCommonOptions(c.t, c.toy);
   AddCommonOptions(c.p, c.play);
   AddCommonOptions(c.s, c.study);
+  AddCommonOptions(c.d, c.door);
+  c.d->add_option("--runs", c.door.runs, "runs per policy and setting");
+  c.d->add_option("--steps", c.door.steps, "actions per run");
+  c.d->add_option("--policies", c.door.policies, "policies to compare");
+  c.d->add_option("--only", c.door.only, "only the settings whose name contains this text");
   c.t->add_option("--runs", c.toy.runs, "runs per policy");
   c.t->add_option("--steps", c.toy.steps, "actions per run");
   c.t->add_option("--policies", c.toy.policies, "policies to compare");
@@ -74,6 +82,8 @@ void ApplyQuick(Commands& c) {
   QuickDefault<std::uint64_t>(c.t, c.toy.quick, "--steps", c.toy.steps, 3000);
   QuickDefault(c.p, c.play.quick, "--runs", c.play.runs, 8u);
   QuickDefault<std::uint64_t>(c.p, c.play.quick, "--steps", c.play.steps, 5000);
+  QuickDefault(c.d, c.door.quick, "--runs", c.door.runs, 2u);
+  QuickDefault<std::uint64_t>(c.d, c.door.quick, "--steps", c.door.steps, 1000);
   QuickDefault(c.s, c.study.quick, "--toy-runs", c.study.toy_runs, 2u);
   QuickDefault<std::uint64_t>(c.s, c.study.quick, "--toy-steps", c.study.toy_steps, 2000);
   QuickDefault(c.s, c.study.quick, "--playground-runs", c.study.playground_runs, 2u);
@@ -85,6 +95,7 @@ int RunCommand(const Commands& c) {
   if (*c.t) return ToyRoomExperiment(c.toy);
   if (*c.p) return PlaygroundExperiment(c.play);
   if (*c.s) return Study(c.study);
+  if (*c.d) return DoorExperiment(c.door);
   if (*c.a) return Analyse(c.analyse_dir);
   return iac::cli::kOk;
 }
@@ -98,7 +109,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   Commands c;
   const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-  c.toy.threads = c.play.threads = c.study.threads = cores;
+  c.toy.threads = c.play.threads = c.study.threads = c.door.threads = cores;
   AddCommands(app, c);
   if (const auto code = iac::cli::Parse(app, argc, argv)) return *code;
   ApplyQuick(c);

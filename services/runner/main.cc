@@ -27,8 +27,8 @@ void AddFlags(CLI::App& app, Flags& f) {
   app.add_option("-c,--config", f.config_file,
                  "experiment config (JSON, see docs/configuration.md)")
       ->check(CLI::ExistingFile);
-  app.add_option("--world", f.world, "toy_room or playground");
-  app.add_option("--policy", f.policy, "IAC, MAX, RANDOM or GLOBAL_PROGRESS");
+  app.add_option("--world", f.world, "toy_room, playground or door_room");
+  app.add_option("--policy", f.policy, "IAC, MAX, RANDOM, GLOBAL_PROGRESS or Q_LEARNING");
   app.add_option("--expert", f.expert, "NEAREST_NEIGHBOUR, KNN or LWR");
   app.add_option("--steps", f.steps, "actions per run");
   app.add_option("--seed", f.seed, "seed of the first run");
