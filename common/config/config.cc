@@ -493,6 +493,7 @@ void Take(const config::Expert& x, ExpertParams& q) {
 void Take(const config::Regions& r, RegionParams& q) {
   if (r.has_split_threshold()) q.split_threshold = static_cast<std::size_t>(r.split_threshold());
   if (r.has_min_child_size()) q.min_child_size = static_cast<std::size_t>(r.min_child_size());
+  if (r.has_balanced_ties()) q.balanced_ties = r.balanced_ties();
 }
 
 void Take(const config::Progress& g, ProgressParams& q) {
@@ -574,6 +575,7 @@ config::ExperimentConfig ToProto(const Experiment& e) {
   Put(e.expert, *p.mutable_expert());
   p.mutable_regions()->set_split_threshold(e.regions.split_threshold);
   p.mutable_regions()->set_min_child_size(e.regions.min_child_size);
+  p.mutable_regions()->set_balanced_ties(e.regions.balanced_ties);
   p.mutable_progress()->set_smoothing(e.progress.smoothing);
   p.mutable_progress()->set_window(e.progress.window);
   Put(e.policy, *p.mutable_policy());

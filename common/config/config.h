@@ -40,9 +40,9 @@ inline bool operator==(const ExpertParams& a, const ExpertParams& b) {
   return std::tie(k1, n1, r1, m1) == std::tie(k2, n2, r2, m2);
 }
 inline bool operator==(const RegionParams& a, const RegionParams& b) {
-  const auto& [t1, m1] = a;
-  const auto& [t2, m2] = b;
-  return std::tie(t1, m1) == std::tie(t2, m2);
+  const auto& [t1, m1, b1] = a;
+  const auto& [t2, m2, b2] = b;
+  return std::tie(t1, m1, b1) == std::tie(t2, m2, b2);
 }
 inline bool operator==(const ProgressParams& a, const ProgressParams& b) {
   const auto& [s1, w1] = a;

@@ -112,7 +112,8 @@ void Learner::Insert(RegionId id, std::span<const float> sm, std::span<const flo
 }
 
 std::optional<SplitEvent> Learner::MaybeSplit(RegionId id, std::uint64_t step) {
-  const CutChoice cut = FindBestCut(regions_[id].block, region_params_.min_child_size, scratch_);
+  const CutChoice cut = FindBestCut(regions_[id].block, region_params_.min_child_size, scratch_,
+                                    region_params_.balanced_ties);
   if (!cut.found) {
     // Every SM value is equal on every dimension (or min_child_size cannot
     // be met): try again once the region has doubled, not at every exemplar.

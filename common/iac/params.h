@@ -60,6 +60,10 @@ struct RegionParams {
   std::size_t split_threshold = 250;
   // Each side of a C2 cut keeps at least this many exemplars.
   std::size_t min_child_size = 1;
+  // Off (the paper): C2's ties go to the lowest dimension, then the lowest
+  // cut. On: to the most balanced cut (the largest smaller side), then the
+  // earlier one (docs/algorithm.md, "C2 on binary outputs").
+  bool balanced_ties = false;
 };
 
 // The first field of `p` out of range (split_threshold < 2, min_child_size

@@ -13,11 +13,13 @@ namespace {
 // sorted and scanned for its cheapest cut.
 class CutSearch {
  public:
-  CutSearch(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch)
+  CutSearch(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch,
+            bool balanced_ties)
       : block_(block),
         n_(block.size()),
         sd_(block.s_dim()),
         min_child_(min_child),
+        balanced_ties_(balanced_ties),
         scratch_(scratch),
         left_(sd_) {}
 
@@ -122,19 +124,28 @@ class CutSearch {
   // Keeps the cut between x0 and x1 if it is cheaper than the best so far.
   // Costs within a relative 1e-12 are ties, kept by the earlier cut, so
   // rounding noise does not decide between mathematically equal cuts.
+  // With balanced_ties_, a tie replaces the best if its smaller side is
+  // larger; the best's cost stays the lowest of the tied costs.
   void Offer(std::uint32_t j, float x0, float x1, std::size_t nl, double cost) {
-    if (best_.found && !(cost < best_.cost - tie_)) return;
+    double kept_cost = cost;
+    if (best_.found && !(cost < best_.cost - tie_)) {
+      if (!balanced_ties_ || !(cost <= best_.cost + tie_)) return;
+      const std::size_t l = best_.left_count;
+      if (!(std::min(nl, n_ - nl) > std::min(l, n_ - l))) return;
+      kept_cost = std::min(cost, best_.cost);
+    }
     best_.found = true;
     best_.dim = j;
     // The midpoint of two distinct floats, in double, lies strictly between
     // them, so no row sits on the cut.
     best_.cut = 0.5 * (static_cast<double>(x0) + static_cast<double>(x1));
-    best_.cost = cost;
+    best_.cost = kept_cost;
     best_.left_count = nl;
   }
 
   const ExemplarBlock& block_;
   const std::size_t n_, sd_, min_child_;
+  const bool balanced_ties_;
   SplitScratch& scratch_;
   std::vector<double> total_;  // Σ of the centred rows
   double total_sq_ = 0.0;      // Σ ||centred row||²
@@ -145,10 +156,11 @@ class CutSearch {
 
 }  // namespace
 
-CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch) {
+CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch,
+                      bool balanced_ties) {
   min_child = std::max<std::size_t>(min_child, 1);
   if (block.size() < 2 * min_child) return CutChoice{};
-  return CutSearch(block, min_child, scratch).Run();
+  return CutSearch(block, min_child, scratch, balanced_ties).Run();
 }
 
 double SumSquaredDeviation(const ExemplarBlock& block, const std::vector<std::size_t>& rows) {

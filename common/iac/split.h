@@ -22,7 +22,8 @@ struct CutChoice {
 
 // Finds the C2 cut of `block` with at least `min_child` rows on each side.
 // Ties (equal cost) go to the lowest dimension, then the lowest cut, so the
-// result depends on the rows' values and order only. `scratch` is reused
+// result depends on the rows' values and order only; with `balanced_ties`,
+// to the tied cut whose smaller side is largest, then to the earlier one. `scratch` is reused
 // between calls to avoid allocation; any empty object will do.
 struct SplitScratch {
   std::vector<std::uint32_t> order;
@@ -30,7 +31,8 @@ struct SplitScratch {
   std::vector<double> centred;      // S(t+1) rows minus their mean
   std::vector<double> prefix;       // running sum of the sorted rows' S(t+1)
 };
-CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch);
+CutChoice FindBestCut(const ExemplarBlock& block, std::size_t min_child, SplitScratch& scratch,
+                      bool balanced_ties = false);
 
 // Sum over rows of ||S(t+1) - mean||², computed directly (two passes); the
 // quantity C2 minimises on each side.

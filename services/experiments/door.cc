@@ -19,6 +19,7 @@ std::vector<DoorSetting> DoorSettings() {
   return {
       {"paper", {}},
       {"min_child=50", {"regions.min_child_size=50"}},
+      {"balanced ties", {"regions.balanced_ties=true"}},
       {"preset toy-shift",
        {"progress.smoothing=200", "progress.window=100", "policy.epsilon=0.05"}},
   };

@@ -13,6 +13,8 @@ batches (policy,seed,step,mse) and peaks.csv (docs/experiments.md).
   figures.py fig6 SOURCE...          f2 generalisation: NAME=RUN_DIR folders, or a
                                      batch generalisation.csv (mean and 10-90 % band)
   figures.py fig8 RUN_DIR            the nine playground curves, peaks shaded
+  figures.py door DOOR_DIR           the door room (iac-experiment door's curves.csv):
+                                     open-room test MSE and open-room share per policy
   figures.py all EXPERIMENT_DIR      every figure an iac-experiment folder supports
   figures.py all RECORDING.mcap      every figure the recorded run supports (the
                                      recording is exported with iac-tool first)
@@ -318,6 +320,46 @@ def fig8(run_dir, out_dir, until=None):
     save(fig, out_dir, "fig8_playground")
 
 
+POLICY_STYLES = {"IAC": ("-", "tab:red"), "Q_LEARNING": ("--", "tab:purple"),
+                 "RANDOM": (":", "tab:gray")}
+
+
+def door(door_dir, out_dir):
+    path = os.path.join(door_dir, "curves.csv")
+    if not os.path.exists(path):
+        usage_error(f"{door_dir}: no curves.csv (written by iac-experiment door)")
+    curves = {}
+    with open(path) as f:
+        for row in csv.DictReader(f):
+            key = (row["setting"], row["measure"], row["policy"])
+            curves.setdefault(key, []).append((int(row["step"]), float(row["value"])))
+    settings = list(dict.fromkeys(k[0] for k in curves))
+    fig, axes = plt.subplots(2, len(settings), figsize=(4.2 * len(settings), 6), squeeze=False)
+    for col, setting in enumerate(settings):
+        for row, (measure, ylabel) in enumerate((("mse", "open-room test MSE (mean)"),
+                                                 ("open_room", "share of steps: room, door open"))):
+            ax = axes[row][col]
+            for (s, m, policy), pts in curves.items():
+                if s != setting or m != measure:
+                    continue
+                style, colour = POLICY_STYLES.get(policy, ("-", None))
+                x, y = zip(*pts)
+                if measure == "open_room":
+                    x = [v + 500 for v in x]  # the middle of each 1000-step window
+                ax.plot(x, y, style, color=colour, label=policy, marker="o" if measure == "open_room" else None)
+            ax.set_title(setting, fontsize=9)
+            if row == 1:
+                ax.set_xlabel("time steps")
+            if col == 0:
+                ax.set_ylabel(ylabel)
+            if measure == "open_room":
+                ax.axhline(0.05, color="black", lw=0.5)  # a uniform random explorer
+            ax.legend(fontsize=7)
+    fig.suptitle("Door room: IAC, Q-learning over learning progress and RANDOM")
+    fig.tight_layout()
+    save(fig, out_dir, "door")
+
+
 def from_recording(path, out=None):
     """A recording's runner layout, exported by iac-tool into OUT/<name>-runner-layout when --out is
     given (nothing is written outside it), else next to the recording; a folder is returned as it
@@ -341,7 +383,7 @@ def from_recording(path, out=None):
 
 def main():
     ap = argparse.ArgumentParser(prog="figures.py", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("figure", choices=["fig4", "fig5", "fig6", "fig8", "all"])
+    ap.add_argument("figure", choices=["fig4", "fig5", "fig6", "fig8", "door", "all"])
     ap.add_argument("inputs", nargs="+")
     ap.add_argument("--out")
     ap.add_argument("--until", type=int)
@@ -361,9 +403,13 @@ def main():
         fig6(a.inputs, out)
     elif a.figure == "fig8":
         fig8(a.inputs[0], out, a.until)
+    elif a.figure == "door":
+        door(a.inputs[0], out)
     else:
         d = a.inputs[0]
-        if os.path.isdir(os.path.join(d, "typical_IAC")):
+        if os.path.exists(os.path.join(d, "curves.csv")):
+            door(d, out)
+        elif os.path.isdir(os.path.join(d, "typical_IAC")):
             fig4(os.path.join(d, "typical_IAC"), out, a.until or 5000)
             fig5(os.path.join(d, "typical_IAC"), out, a.until or 5000)
             fig6([os.path.join(d, "generalisation.csv")], out)

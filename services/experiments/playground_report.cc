@@ -74,6 +74,13 @@ std::string ResultsMd(const PlaygroundData& d, const std::string& timing) {
      << p.steps << " actions each. Typical run (Fig. 8): seed " << d.typical_seed << ".\n\n";
   Table1Md(md, d.iac_summary, d.random_summary);
   CurvesMd(md, d.iac_summary, Regions(d.iac));
+  std::size_t splits = 0, single = 0;
+  for (const RunRecord& r : d.iac) {
+    splits += r.splits;
+    single += r.single_cuts;
+  }
+  md << "Splits (IAC): " << splits << " over the runs, " << single
+     << " of them leaving one exemplar on a side (C2 on binary outputs, docs/algorithm.md).\n\n";
   md << timing;
   return md.str();
 }

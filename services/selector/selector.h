@@ -6,7 +6,8 @@
 // of the seed; free-running, iac::FreeRunning decides as soon as S(t) is in.
 // Killed and started again with the same flags, it resumes the run where the
 // world waits (iac::RunStart; policies IAC, MAX and RANDOM with every option;
-// GLOBAL_PROGRESS's memory of recent errors is on no topic, and is refused).
+// GLOBAL_PROGRESS's memory of recent errors and Q_LEARNING's action values
+// are on no topic, and are refused).
 #pragma once
 
 #include <chrono>

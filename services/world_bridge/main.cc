@@ -1,4 +1,4 @@
-// iac-world-bridge: serves a simulated world (toy room or playground) to the
+// iac-world-bridge: serves a simulated world (toy room, playground, door room) to the
 // IAC stack over DDS.
 #include "common/dds/service.h"
 #include "services/world_bridge/world_bridge.h"
@@ -6,7 +6,8 @@
 int main(int argc, char** argv) {
   return iac::dds::ServiceMain(
       argc, argv, "world_bridge",
-      "iac-world-bridge: hosts the configured world (toy room or playground), publishes its\n"
+      "iac-world-bridge: hosts the configured world (toy room, playground or door room), "
+      "publishes\n"
       "WorldSpec and SensorState, and executes one MotorCommand per step, publishing the\n"
       "Transition it made (lockstep; docs/architecture.md).",
       nullptr, [](const iac::dds::ServiceOptions& o, const iac::Experiment& e) {

@@ -42,19 +42,34 @@ TEST_F(StackTest, LockstepRunEqualsInProcessRun) {
   }
 }
 
-TEST_F(StackTest, PlaygroundLockstepRunEqualsInProcessRun) {
+TEST_F(StackTest, PlaygroundAndDoorRoomLockstepRunsEqualInProcessRuns) {
   // Tests that the playground, with its motor primitives switched off at -1,
-  // runs over DDS exactly as in process, k-NN experts included.
+  // runs over DDS exactly as in process, k-NN experts included; and then the
+  // door room under Q_LEARNING, whose action values the selector's policy
+  // learns from the step results alone.
   config_.world = WorldKind::kPlayground;
   config_.steps = 1000;
   config_.expert.kind = ExpertKind::kKnn;
   config_.regions.split_threshold = 100;
-  const CapturedRun ref = RunInProcess(config_);
-  ASSERT_FALSE(ref.splits.empty());
-  stack_ = std::make_unique<Stack>(dir_, config_, domain_);
-  stack_->StartAll(0.3);
-  ExpectCleanExit(40s, kAll);
-  ExpectSameRun(Recording::Load(stack_->recording()), ref);
+  Experiment door = config_;
+  door.world = WorldKind::kDoorRoom;
+  door.steps = 800;
+  door.expert.kind = ExpertKind::kNearestNeighbour;
+  door.policy.kind = PolicyKind::kQLearning;
+  door.run_id = config_.run_id + "-door";
+  for (const Experiment& config : {config_, door}) {
+    SCOPED_TRACE(std::string(ToString(config.world)));
+    const CapturedRun ref = RunInProcess(config);
+    ASSERT_FALSE(ref.splits.empty());
+    const auto dir = dir_ / std::string(ToString(config.world));
+    std::filesystem::create_directories(dir);
+    stack_ = std::make_unique<Stack>(dir, config, domain_);
+    stack_->StartAll(0.3);
+    ExpectCleanExit(40s, kAll);
+    ExpectSameRun(Recording::Load(stack_->recording()), ref);
+    if (HasFailure()) return;  // TearDown prints this stack's logs
+    stack_.reset();
+  }
 }
 
 TEST_F(StackTest, LateMonitorRebuildsPartitionFromTransientLocalSplits) {

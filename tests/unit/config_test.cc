@@ -54,7 +54,8 @@ Experiment NonDefault() {
   e.toy_room = {0.25, 2.0, 0.125, 1.0, 0.03};
   e.playground = {0.2, 0.35, 0.8, 0.25, 0.1, 0.5, 0.1, 0.45, 0.2, 0.6, 0.05};
   e.expert = {ExpertKind::kLwr, 7, 1e-3, true};
-  e.regions = {100, 3};
+  e.regions = {100, 3, true};
+  e.door_room = {0.4, 0.1, 0.3, 0.25, 2.0};
   e.progress = {10, 20};
   e.policy.kind = PolicyKind::kGlobalProgress;
   e.policy.epsilon = 0.15;
@@ -66,6 +67,8 @@ Experiment NonDefault() {
   e.policy.selection = SelectionRule::kSoftmax;
   e.policy.temperature = 0.05;
   e.policy.stale_halflife = 500;
+  e.policy.discount = 0.5;
+  e.policy.learning_rate = 0.25;
   e.steps = 15000;
   e.seed = std::numeric_limits<std::uint64_t>::max();
   e.runs = 100;
@@ -126,7 +129,7 @@ TEST(ConfigTest, ToJsonRoundTripsEveryField) {
 // enums as names and 64-bit integers as numbers.
 TEST(ConfigTest, ToJsonPrintsEveryFieldWithDefaults) {
   const auto j = nlohmann::json::parse(ToJson(Experiment{}));
-  EXPECT_EQ(j.size(), 12u);
+  EXPECT_EQ(j.size(), 13u);
   EXPECT_EQ(j.at("world"), "toy_room");
   EXPECT_EQ(j.at("steps"), 5000);
   EXPECT_TRUE(j.at("steps").is_number_unsigned());
@@ -137,6 +140,9 @@ TEST(ConfigTest, ToJsonPrintsEveryFieldWithDefaults) {
   EXPECT_EQ(j.at("toy_room").size(), 5u);
   EXPECT_DOUBLE_EQ(j.at("toy_room").at("unlearnable_share").get<double>(), 1.0 / 3.0);
   EXPECT_EQ(j.at("playground").size(), 11u);
+  EXPECT_EQ(j.at("door_room").size(), 5u);
+  EXPECT_EQ(j.at("door_room").at("lever_lo"), 0.7);
+  EXPECT_EQ(j.at("regions").at("balanced_ties"), false);
   EXPECT_EQ(j.at("expert").at("kind"), "NEAREST_NEIGHBOUR");
   EXPECT_EQ(j.at("expert").at("k"), 5);
   EXPECT_EQ(j.at("expert").at("monolithic"), false);
@@ -152,7 +158,9 @@ TEST(ConfigTest, ToJsonPrintsEveryFieldWithDefaults) {
   EXPECT_EQ(j.at("policy").at("selection"), "ARGMAX");
   EXPECT_EQ(j.at("policy").at("temperature"), 0.01);
   EXPECT_EQ(j.at("policy").at("stale_halflife"), 0);
-  EXPECT_EQ(j.at("policy").size(), 10u);
+  EXPECT_EQ(j.at("policy").at("discount"), 0.9);
+  EXPECT_EQ(j.at("policy").at("learning_rate"), 0.1);
+  EXPECT_EQ(j.at("policy").size(), 12u);
   // The largest seed survives as an exact number.
   EXPECT_EQ(nlohmann::json::parse(ToJson(NonDefault())).at("seed").get<std::uint64_t>(),
             std::numeric_limits<std::uint64_t>::max());
@@ -407,7 +415,7 @@ TEST(ConfigTest, MakeWorldBuildsTheConfiguredWorld) {
 // Tests that the world's names round-trip through the enum, and that any
 // other name, or a value outside the enum, is refused on "world".
 TEST(ConfigTest, WorldKindIsNamedOnlyAtTheEdges) {
-  for (const WorldKind w : {WorldKind::kToyRoom, WorldKind::kPlayground}) {
+  for (const WorldKind w : {WorldKind::kToyRoom, WorldKind::kPlayground, WorldKind::kDoorRoom}) {
     EXPECT_EQ(ParseWorldKind(ToString(w)), w);
     EXPECT_EQ(MakeWorld([w] {
                 Experiment e;
@@ -420,12 +428,14 @@ TEST(ConfigTest, WorldKindIsNamedOnlyAtTheEdges) {
   }
   EXPECT_EQ(ToString(WorldKind::kToyRoom), "toy_room");
   EXPECT_EQ(ToString(WorldKind::kPlayground), "playground");
+  EXPECT_EQ(ToString(WorldKind::kDoorRoom), "door_room");
   try {
     ParseWorldKind("Toy_Room");
     ADD_FAILURE() << "a misspelt world was accepted";
   } catch (const ConfigError& e) {
     EXPECT_EQ(e.field(), "world");
-    EXPECT_STREQ(e.what(), "world: unknown world \"Toy_Room\" (expected toy_room or playground)");
+    EXPECT_STREQ(e.what(),
+                 "world: unknown world \"Toy_Room\" (expected toy_room, playground or door_room)");
   }
   Experiment e;
   e.world = static_cast<WorldKind>(9);

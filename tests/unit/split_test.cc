@@ -133,6 +133,38 @@ TEST(SplitTest, TiesGoToLowestDimensionThenLowestCut) {
   EXPECT_DOUBLE_EQ(c.cut, 0.5);  // all cuts cost 0: the first is kept
 }
 
+TEST(SplitTest, BalancedTiesCutConstantOutputsInTheMiddle) {
+  // Tests the binary-output option: on outputs all equal, every cut costs 0;
+  // the paper's rule cuts off one exemplar, balanced_ties the middle. On
+  // dimension 0 the values are 0..6 (7 rows): the largest smaller side is 3,
+  // first reached at the cut 2.5 (3 left, 4 right). A cheaper cut still wins.
+  ExemplarBlock b(2, 1);
+  for (int i = 0; i < 7; ++i) {
+    const float sm[] = {static_cast<float>(i), static_cast<float>(6 - i)};
+    const float y[] = {1.0f};
+    b.Append(sm, y);
+  }
+  SplitScratch scratch;
+  const CutChoice paper = FindBestCut(b, 1, scratch);
+  EXPECT_EQ(paper.dim, 0u);
+  EXPECT_EQ(paper.left_count, 1u);
+  const CutChoice balanced = FindBestCut(b, 1, scratch, true);
+  EXPECT_EQ(balanced.dim, 0u);
+  EXPECT_DOUBLE_EQ(balanced.cut, 2.5);
+  EXPECT_EQ(balanced.left_count, 3u);
+  EXPECT_EQ(balanced.cost, 0.0);
+
+  ExemplarBlock one(1, 1);  // a single 1 among 0s at the top: cutting it off is cheapest
+  for (int i = 0; i < 6; ++i) {
+    const float sm[] = {static_cast<float>(i)};
+    const float y[] = {i == 5 ? 1.0f : 0.0f};
+    one.Append(sm, y);
+  }
+  const CutChoice c = FindBestCut(one, 1, scratch, true);
+  EXPECT_DOUBLE_EQ(c.cut, 4.5);
+  EXPECT_EQ(c.left_count, 5u);
+}
+
 TEST(SplitTest, NoCutWhenValuesAreEqualOrChildrenTooSmall) {
   // Tests that identical SM vectors, or a min_child_size that no cut meets,
   // give no cut rather than an empty child.
