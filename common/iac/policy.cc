@@ -229,7 +229,7 @@ void Policy::ChooseQ(const Partition& partition, const ProgressTable& values, bo
   std::copy_n(all_motors_.begin() + static_cast<std::ptrdiff_t>(pick * md), md, out.action.begin());
   out.greedy = !random;
   out.region = all_regions_[pick];
-  out.expected_reward = q_.at(out.region);
+  out.expected_reward = random ? 0.0 : q_.at(out.region);
   last_sm_.assign(candidate_.begin(), candidate_.end());
   std::copy_n(out.action.begin(), md, last_sm_.begin());
   has_last_ = true;

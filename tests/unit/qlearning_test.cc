@@ -6,6 +6,7 @@
 #include <map>
 #include <vector>
 
+#include "common/iac/decider.h"
 #include "common/iac/policy.h"
 
 namespace iac {
@@ -134,6 +135,20 @@ TEST_F(QLearningTest, LearnsADelayedRewardThatIacCannotSee) {
   EXPECT_NEAR(q.q_values().at(4), 0.1 + 0.9 * v_a, 0.05 * v_a);
   EXPECT_NEAR(q.q_values().at(5), 1.0 + 0.9 * v_a, 0.05 * v_a);
   EXPECT_NEAR(q.q_values().at(6), 1.0 + 0.9 * v_a, 0.05 * v_a);
+}
+
+TEST_F(QLearningTest, ARestartedSelectorCannotResumeIt) {
+  // Tests that Decider::Resume refuses Q_LEARNING, whose values are on no
+  // topic, naming the policy, rather than continue a different run.
+  Decider decider(Q(0.35, 0.9, 0.1), ProgressParams{}, spec_, 1);
+  ResumePoint at;
+  at.step = 5;
+  try {
+    decider.Resume(at);
+    FAIL() << "a Q_LEARNING run was resumed";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("Q_LEARNING"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace
