@@ -114,7 +114,11 @@ TEST(Decider, EqualsThePolicyOnTheLearnersOwnTable) {
   // The oracle: the runner's loop before the protocol, Policy::Choose on the
   // learner's partition and table, Observe after Learn.
   for (const auto& sets : std::vector<std::vector<std::string>>{
-           {}, {"policy.kind=GLOBAL_PROGRESS"}, {"policy.stale_halflife=40"}}) {
+           {},
+           {"policy.kind=GLOBAL_PROGRESS"},
+           {"policy.stale_halflife=40"},
+           {"policy.kind=Q_LEARNING"},
+           {"world=door_room", "policy.kind=Q_LEARNING", "regions.balanced_ties=true"}}) {
     const Experiment e = Config(sets);
     const auto run = Record(e, 600);
     auto world = MakeWorld(e);
