@@ -60,6 +60,10 @@ struct RegionParams {
   std::size_t split_threshold = 250;
   // Each side of a C2 cut keeps at least this many exemplars.
   std::size_t min_child_size = 1;
+  // Off (the paper): C2's ties go to the lowest dimension, then the lowest
+  // cut. On: to the most balanced cut (the largest smaller side), then the
+  // earlier one (docs/algorithm.md, "C2 on binary outputs").
+  bool balanced_ties = false;
 };
 
 // The first field of `p` out of range (split_threshold < 2, min_child_size
@@ -88,6 +92,7 @@ enum class PolicyKind {
   kMax,             // max mean error <e> of the candidate's region (§6.5)
   kRandom,          // uniform random action (§6.5)
   kGlobalProgress,  // group 2 of §3: progress of one global error curve
+  kQLearning,       // §4.6's extension: Q-learning with learning progress as the reward
 };
 
 // How a candidate is picked from the candidates' values (the study's
@@ -120,6 +125,10 @@ struct PolicyParams {
   // Stale progress: a region's value is multiplied by 2^(-age / half-life),
   // age = steps since the policy last chose an action in it. 0 = off (paper).
   std::size_t stale_halflife = 0;
+  // kQLearning (docs/algorithm.md): the discount γ of future progress, in
+  // [0, 1), and the learning rate α of the Q update, in (0, 1].
+  double discount = 0.9;
+  double learning_rate = 0.1;
 };
 
 // The ranges of PolicyParams.
@@ -129,7 +138,8 @@ inline constexpr std::size_t kMaxStaleHalflife = 100000000;
 // The first field of `p` out of range, or nothing: kind or selection
 // outside its enum, then a double not finite, then epsilon outside [0, 1],
 // candidates outside [1, kMaxCandidates], global_memory < 1, temperature
-// <= 0, stale_halflife above kMaxStaleHalflife. Whether
+// <= 0, stale_halflife above kMaxStaleHalflife, discount outside [0, 1),
+// learning_rate outside (0, 1]. Whether
 // sensor_weights fits a world is InvalidFor in common/iac/policy.h.
 std::optional<ParamError> Invalid(const PolicyParams& p);
 
