@@ -15,18 +15,17 @@ constexpr const char* kFormat = "iac-experiment study job result, version 1";
 // Every field of RunRecord is written below: a new field (a new world's
 // label, say) must be added to RecordJson and ReadRecord, else the collected
 // tables would lose it. This fails to compile until then.
-static_assert(sizeof(RunRecord) == sizeof(std::uint64_t) + sizeof(double) + sizeof(std::size_t) +
-                                       5 * sizeof(std::vector<int>) + sizeof(std::vector<double>),
+static_assert(sizeof(RunRecord) == sizeof(std::uint64_t) + sizeof(double) +
+                                       3 * sizeof(std::size_t) + 8 * sizeof(std::vector<int>) +
+                                       sizeof(std::vector<double>),
               "RunRecord changed: write and read its new fields in study_results.cc");
 
 // The label arrays of a record, by their name in the file.
 template <typename R>
 auto Labels(R& r) {
-  return std::vector<std::pair<const char*, decltype(&r.zone)>>{{"zone", &r.zone},
-                                                                {"kind", &r.kind},
-                                                                {"gaze", &r.gaze},
-                                                                {"bite", &r.bite},
-                                                                {"bash", &r.bash}};
+  return std::vector<std::pair<const char*, decltype(&r.zone)>>{
+      {"zone", &r.zone}, {"kind", &r.kind}, {"gaze", &r.gaze}, {"bite", &r.bite},
+      {"bash", &r.bash}, {"area", &r.area}, {"door", &r.door}, {"open_room", &r.open_room}};
 }
 
 Json RecordJson(const RunRecord& r) {
@@ -34,6 +33,8 @@ Json RecordJson(const RunRecord& r) {
   j["seed"] = r.seed;
   j["seconds"] = r.seconds;
   j["regions"] = r.regions;
+  j["splits"] = r.splits;
+  j["single_cuts"] = r.single_cuts;
   for (auto [name, v] : Labels(r)) {
     if (!v->empty()) j[name] = *v;
   }
@@ -63,6 +64,8 @@ RunRecord ReadRecord(const Json& j, const std::filesystem::path& file, const std
   r.seed = Get<std::uint64_t>(j, "seed", file, at);
   r.seconds = Get<double>(j, "seconds", file, at);
   r.regions = Get<std::size_t>(j, "regions", file, at);
+  r.splits = Get<std::size_t>(j, "splits", file, at);
+  r.single_cuts = Get<std::size_t>(j, "single_cuts", file, at);
   for (auto [name, v] : Labels(r)) {
     if (j.contains(name)) *v = Get<std::vector<int>>(j, name, file, at);
   }

@@ -248,7 +248,12 @@ TEST(StudyJobsTest, ResultFilesGiveBackEveryNumberExactly) {
                        .gaze = {},
                        .bite = {},
                        .bash = {},
-                       .mse = hard});
+                       .area = {},
+                       .door = {},
+                       .open_room = {},
+                       .mse = hard,
+                       .splits = 3,
+                       .single_cuts = 1});
   r.records.push_back({.seed = 8,
                        .seconds = 0,
                        .regions = 1,
@@ -257,7 +262,12 @@ TEST(StudyJobsTest, ResultFilesGiveBackEveryNumberExactly) {
                        .gaze = {1, 1, 0, 2},
                        .bite = {0, 1, 0, 0},
                        .bash = {1, 0, 0, 0},
-                       .mse = {}});
+                       .area = {0, 1, 1, 0},
+                       .door = {1, 1, 0, 0},
+                       .open_room = {0, 1, 0, 0},
+                       .mse = {},
+                       .splits = 0,
+                       .single_cuts = 0});
   const auto dir = FreshDir("iac_study_jobs_test");
   WriteJobResult(dir / "job-3.json", r);
   JobResult want = r;
@@ -273,6 +283,10 @@ TEST(StudyJobsTest, ResultFilesGiveBackEveryNumberExactly) {
   EXPECT_EQ(back.records[1].gaze, r.records[1].gaze);
   EXPECT_EQ(back.records[1].bash, r.records[1].bash);
   EXPECT_TRUE(back.records[1].mse.empty());
+  EXPECT_EQ(back.records[0].splits, 3u);
+  EXPECT_EQ(back.records[0].single_cuts, 1u);
+  EXPECT_EQ(back.records[1].door, r.records[1].door);
+  EXPECT_EQ(back.records[1].open_room, r.records[1].open_room);
   want.first_seed = 9;
   try {
     ReadJobResult(dir / "job-3.json", want);
