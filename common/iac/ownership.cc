@@ -48,6 +48,29 @@ std::vector<std::uint64_t> Ownership::Loads(std::uint64_t before) const {
   return load;
 }
 
+void Ownership::Count(std::uint64_t step, RegionId region) {
+  ++regions_.at(region).grown;
+  counted_.emplace_back(step, region);
+}
+
+void Ownership::Forget(std::uint64_t below) {
+  while (!counted_.empty() && counted_.front().first < below) counted_.pop_front();
+}
+
+std::vector<std::uint64_t> Ownership::Weights(std::uint64_t before) const {
+  std::vector<std::uint64_t> later(regions_.size(), 0);  // steps counted at or after `before`
+  for (auto it = counted_.rbegin(); it != counted_.rend() && it->first >= before; ++it) {
+    ++later[it->second];
+  }
+  std::vector<std::uint64_t> load(kMaxInstances, 0);
+  for (std::size_t id = 0; id < regions_.size(); ++id) {
+    if (!LeafAt(static_cast<RegionId>(id), before)) continue;
+    const Region& r = regions_[id];
+    for (std::uint32_t i : r.owners) load[i - 1] += r.count + r.grown - later[id];
+  }
+  return load;
+}
+
 std::uint32_t Ownership::Lightest(const std::vector<std::uint64_t>& load,
                                   const Owners& except) const {
   std::uint32_t best = 0;
@@ -60,8 +83,12 @@ std::uint32_t Ownership::Lightest(const std::vector<std::uint64_t>& load,
 
 std::pair<Owners, Owners> Ownership::Assign(const SplitEvent& split) const {
   const Region& parent = regions_.at(split.parent);
-  std::vector<std::uint64_t> load = Loads(split.step);
-  for (std::uint32_t i : parent.owners) load[i - 1] += split.left_count - parent.count;
+  std::vector<std::uint64_t> load = Weights(split.step);
+  std::uint64_t counted = parent.count + parent.grown;  // the parent's weight before the step
+  for (auto it = counted_.rbegin(); it != counted_.rend() && it->first >= split.step; ++it) {
+    counted -= it->second == split.parent;
+  }
+  for (std::uint32_t i : parent.owners) load[i - 1] = load[i - 1] - counted + split.left_count;
   Owners right;
   while (right.size() < replicas_) {
     right.push_back(Lightest(load, right));
@@ -98,12 +125,17 @@ void Ownership::Apply(const SplitEvent& split, const Owners& left, const Owners&
   regions_[split.parent].split = split.step;
 }
 
-void Ownership::Join(std::uint32_t index) {
+void Ownership::Join(std::uint32_t index, std::uint64_t at) {
   if (index < 1 || index > kMaxInstances || Contains(members_, index)) {
     throw std::invalid_argument("predictor " + std::to_string(index) + " cannot join the members " +
                                 Text(members_));
   }
   members_.insert(std::upper_bound(members_.begin(), members_.end(), index), index);
+  // The one that joins counts the steps from `at` on: so does every member.
+  for (Region& r : regions_) r.grown = 0;
+  for (auto it = counted_.rbegin(); it != counted_.rend() && it->first >= at; ++it) {
+    ++regions_[it->second].grown;
+  }
 }
 
 std::vector<std::pair<RegionId, Owners>> Ownership::Leave(std::uint32_t index, std::uint64_t at) {

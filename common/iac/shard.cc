@@ -47,6 +47,7 @@ Shard::Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionPara
     : layout_(layout),
       learner_(spec, expert, regions, progress),
       ownership_(Checked(layout, joins).count, layout.replicas),
+      split_threshold_(regions.split_threshold),
       joining_(joins),
       first_transition_(joins) {
   if (expert.monolithic && (layout.count > 1 || joins)) {
@@ -55,6 +56,9 @@ Shard::Shard(const WorldSpec& spec, const ExpertParams& expert, const RegionPara
         std::to_string(layout.count) + " predictors");
   }
   if (!ownership_.Keeps(0, layout_.index)) learner_.Release(0);
+  // A joiner knows the size of no leaf made before its join.
+  if (joins) sized_from_ = std::numeric_limits<std::uint64_t>::max();
+  if (!joins) sizes_[0] = 0;
 }
 
 void Shard::AddTransition(std::uint64_t step, std::span<const float> sm,
@@ -131,6 +135,7 @@ void Shard::Advance(const std::function<void(const ShardOutput&)>& emit) {
     if (!waiting_.empty()) ++ahead;
   }
   AdoptPending();
+  ownership_.Forget(next_step());  // no step before it is learnt, nor a change made
 }
 
 bool Shard::Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit,
@@ -142,7 +147,7 @@ bool Shard::Step(const Exemplar& x, const std::function<void(const ShardOutput&)
   if (!Settle(x, leaf)) return false;
   if (!ownership_.Keeps(leaf, layout_.index)) {
     if (x.step >= frontier_) foreign_.emplace(x.step, leaf);
-    if (!Confirmed(x.step)) unconfirmed_[leaf].insert(x.step);
+    if (Grow(leaf) && !Confirmed(x.step)) unconfirmed_[leaf].insert(x.step);
     return true;
   }
   if (!learner_.Holds(leaf)) AdoptPending();
@@ -188,6 +193,7 @@ ShardOutput Shard::Learn(const Exemplar& x, RegionId leaf) {
     }
     AddSplit(*split, out.left_owners, out.right_owners);  // throws if a replica's copy differs
     split_of_.erase(split->parent);                       // in the tree already
+    Sized(*split);
   }
   AddOutcome(x.step, out.result.region, split.has_value());
   return out;
@@ -228,6 +234,21 @@ void Shard::Apply(std::uint64_t split_step) {
   const SplitEvent& e = splits_.at(split_step).event;
   learner_.ApplyRemoteSplit(e);
   split_of_.erase(e.parent);
+  Sized(e);
+}
+
+bool Shard::Grow(RegionId leaf) {
+  // Exact: a leaf's size is known from its split, and Settle locates in it
+  // every later step that it holds (and no other) before it can split.
+  const auto s = sizes_.find(leaf);
+  return s == sizes_.end() || ++s->second > split_threshold_;
+}
+
+void Shard::Sized(const SplitEvent& e) {
+  sizes_.erase(e.parent);
+  if (e.step < sized_from_) return;
+  sizes_[e.left] = e.left_count;
+  sizes_[e.right] = e.right_count;
 }
 
 bool Shard::Confirmed(std::uint64_t step) const {
@@ -250,6 +271,7 @@ void Shard::MoveFrontier() {
     if (it->second.split && !splits_.count(frontier_)) return;
     Confirm(frontier_);
     foreign_.erase(frontier_);
+    ownership_.Count(frontier_, it->second.region);
     it = outcomes_.erase(it);
     ++frontier_;
   }
@@ -273,13 +295,18 @@ void Shard::AdoptPending() {
     const RegionId id = it->first;
     if (learner_.Holds(id)) {
       it = pending_.erase(it);
-    } else if (ownership_.Keeps(id, layout_.index) && MakeLeaf(id)) {
+    } else if (ownership_.Keeps(id, layout_.index) && Timely(it->second) && MakeLeaf(id)) {
       learner_.Adopt(std::move(it->second.state));
       it = pending_.erase(it);
     } else {
       ++it;
     }
   }
+}
+
+bool Shard::Timely(const Handover& h) const {
+  // An owner of the leaf from before a leave takes it from its split's hand-over.
+  return h.step == ownership_.made(h.state.region) || h.step <= next_step();
 }
 
 std::optional<std::string> Shard::Blocker() const {

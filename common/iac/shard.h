@@ -147,9 +147,16 @@ class Shard {
   // `leaf` to the leaf it waits in (later steps in it wait behind it).
   bool Step(const Exemplar& x, const std::function<void(const ShardOutput&)>& emit, RegionId& leaf);
   // Locates SM(t), applying the known splits of the leaves it falls in that
-  // are not kept here; false while a step before it in such a leaf has no
-  // known outcome (it may be a split), or it falls in a leaf that waits.
+  // are not kept here; false while a step before it in such a leaf that may
+  // have split it (Grow) has no known outcome, or it falls in a leaf that
+  // waits.
   bool Settle(const Exemplar& x, RegionId& leaf);
+  // Counts a step located in `leaf`, not kept here: false if that step
+  // cannot split it (the leaf then holds at most split_threshold exemplars;
+  // a leaf of unknown size may always split).
+  bool Grow(RegionId leaf);
+  // Records the sizes of a split's children (from sized_from_ on).
+  void Sized(const SplitEvent& e);
   ShardOutput Learn(const Exemplar& x, RegionId leaf);
   // True once the outcome (and split) of every step before `step` is known.
   bool Known(std::uint64_t step);
@@ -158,6 +165,9 @@ class Shard {
   void Confirm(std::uint64_t step);
   void MoveFrontier();
   void AdoptPending();
+  // A hand-over that a leave made (not its region's split) carries the
+  // state before its step: adopted only once every step before it is learnt.
+  bool Timely(const Handover& h) const;
   // Applies the splits that make `id` a leaf of this instance's tree, where
   // that is safe now; true if it is one.
   bool MakeLeaf(RegionId id);
@@ -185,7 +195,10 @@ class Shard {
                                                              // elsewhere, outcome unknown
   std::map<std::uint64_t, KnownSplit> splits_;               // every split known, by step
   std::map<RegionId, std::uint64_t> split_of_;  // parents of splits not in the tree yet
-  std::map<RegionId, Handover> pending_;        // handovers for this instance, not adopted
+  std::multimap<RegionId, Handover> pending_;   // handovers for this instance, not adopted
+  std::map<RegionId, std::size_t> sizes_;       // leaves not kept here: exemplars (Grow)
+  std::uint64_t sized_from_ = 0;                // splits from this step on are Sized
+  std::size_t split_threshold_;
   std::optional<std::string> blocker_;
   // Membership.
   std::uint64_t located_ = 0;                      // 1 + the highest step learnt or located

@@ -75,7 +75,7 @@ bool Shard::Members(const Exemplar& x) {
 
 void Shard::ApplyChange(const MemberChange& c) {
   if (c.kind == MemberChange::Kind::kJoin) {
-    ownership_.Join(c.index);
+    ownership_.Join(c.index, c.step);
   } else {
     const auto moved = ownership_.Leave(c.index, c.step);
     if (c.index == layout_.index) {
@@ -121,6 +121,7 @@ bool Shard::Joined() {
   }
   while (!queue_.empty() && queue_.front().step < join.step) queue_.pop_front();
   located_ = join.step;
+  sized_from_ = join.step;
   // Past its step when it was given every outcome from step 0 on (a restart
   // from the recording).
   frontier_ = std::max(frontier_, join.step);

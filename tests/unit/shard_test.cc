@@ -127,6 +127,7 @@ class Bus {
   }
 
   std::map<std::uint64_t, ShardOutput> outputs;  // the first copy of each step's output
+  std::uint64_t deliver_percent = 100;           // the chance that a delivery is made
   std::vector<std::unique_ptr<Shard>> shards_;
   std::vector<bool> alive_;  // false: killed, or left
 
@@ -215,15 +216,17 @@ class Bus {
     shards_[i]->Advance([&](const ShardOutput& o) {
       const auto [it, added] = outputs.emplace(o.outcome.step, o);
       if (!added) {  // a replica's: the same, bit for bit
-        EXPECT_EQ(it->second.outcome, o.outcome);
-        EXPECT_EQ(it->second.exemplars, o.exemplars);
+        EXPECT_EQ(it->second.outcome, o.outcome)
+            << "step " << o.outcome.step << ", shard " << i + 1;
+        EXPECT_EQ(it->second.exemplars, o.exemplars)
+            << "step " << o.outcome.step << ", shard " << i + 1;
       }
       for (auto& box : inbox_) box.push_back(Msg{o, o.handovers});
     });
   }
   void Deliver(std::size_t i) {
     auto& box = inbox_[i];
-    if (box.empty()) return;
+    if (box.empty() || rng_.Below(100) >= deliver_percent) return;
     const std::size_t k = rng_.Below(box.size());
     const Msg m = std::move(box[k]);
     box.erase(box.begin() + static_cast<std::ptrdiff_t>(k));
@@ -381,15 +384,70 @@ TEST_F(ShardTest, JoinsAndLeavesWithReplicasInTurn) {
   }
 }
 
+TEST_F(ShardTest, ShardsFarAheadOfTheOutcomesTheyLackLearnWhatOneLearnerLearns) {
+  // Messages are delivered rarely: each shard locates the other's steps
+  // long before it hears their outcomes, as far as the sizes of the other's
+  // leaves show that they cannot have split (AWaitingShard… below shows how
+  // far one goes with none).
+  for (std::uint64_t seed = 70; seed < 76; ++seed) {
+    Bus bus(config_, spec_, 2, 1, seed);
+    bus.deliver_percent = 5;
+    bus.Run(run_.steps);
+    ExpectOracle(bus);
+  }
+}
+
+TEST_F(ShardTest, ALeafOfUnknownSizeIsWaitedForAtEachStep) {
+  // A joiner does not know how much the leaves made before its join have
+  // grown: it waits for the outcome of each step before it there.
+  Bus bus(config_, spec_, 2, 1, 80);
+  bus.deliver_percent = 20;
+  bus.Run(run_.steps, 0, 0, {{MemberChange::Kind::kJoin, 3, 600}});
+  ExpectOracle(bus);
+  ExpectHeldAndAgreed(bus, run_.steps.size(), 1);
+}
+
+// Hand-worked: the right child goes to the instance that keeps the fewest
+// exemplars now, the steps learnt in its leaves since they were made counted.
+TEST(OwnershipTest, TheRightChildGoesToTheInstanceThatKeepsTheFewestExemplarsNow) {
+  Ownership o(2, 1);
+  for (std::uint64_t t = 0; t < 9; ++t) o.Count(t, 0);
+  const SplitEvent first{9, 0, 1, 2, 0, 0.5, 6, 4};  // 9 exemplars before step 9, 10 with it
+  const auto [l1, r1] = o.Assign(first);
+  EXPECT_EQ(l1, (Owners{1}));
+  EXPECT_EQ(r1, (Owners{2}));  // instance 1 keeps 6, instance 2 nothing
+  o.Apply(first, l1, r1);
+  o.Count(9, 0);
+  for (std::uint64_t t = 10; t < 20; ++t) o.Count(t, t < 12 ? 1 : 2);  // 2 in 1, 8 in 2
+  EXPECT_EQ(o.Weights(20)[0], 8u);                                     // 6 + 2
+  EXPECT_EQ(o.Weights(20)[1], 12u);                                    // 4 + 8
+  EXPECT_EQ(o.Weights(15)[1], 7u);                                     // 4 + steps 12 … 14
+  EXPECT_EQ(o.Loads(20)[1], 4u);  // as made: what a leave counts
+  // Region 2 (12 exemplars, 13 with step 20) splits 7 | 6: instance 2 then
+  // keeps 7, instance 1 keeps 8: the right child is instance 2's. As made,
+  // instance 1 would keep 6 and take it.
+  const auto [l2, r2] = o.Assign(SplitEvent{20, 2, 3, 4, 0, 0.5, 7, 6});
+  EXPECT_EQ(l2, (Owners{2}));
+  EXPECT_EQ(r2, (Owners{2}));
+  // A join counts the steps from its own on, everywhere alike.
+  o.Forget(15);
+  o.Join(3, 16);
+  EXPECT_EQ(o.Weights(20)[0], 6u);  // 6, and no step of region 1 from step 16 on
+  EXPECT_EQ(o.Weights(20)[1], 8u);  // 4 + steps 16 … 19
+  EXPECT_EQ(o.Weights(20)[2], 0u);
+}
+
 TEST_F(ShardTest, AWaitingShardNamesWhatItWaitsFor) {
   // Shard 2 of 2 gets the transitions but none of shard 1's messages: it
   // must stop at the first step it cannot know, and say which.
   Shard s(spec_, config_.expert, config_.regions, config_.progress, ShardLayout{2, 2, 1});
   for (std::size_t t = 0; t < 100; ++t) s.AddTransition(t, run_.steps[t].sm, run_.steps[t].s_next);
   s.Advance([](const ShardOutput&) { ADD_FAILURE() << "shard 2 keeps nothing yet"; });
-  EXPECT_EQ(s.next_step(), 1u);  // step 0 is the root's, then step 1 must know step 0
+  // Steps 0 … 40 are the root's (it cannot split before it holds 41 =
+  // split_threshold + 1 exemplars); step 41 must know whether step 40 split it.
+  EXPECT_EQ(s.next_step(), 41u);
   EXPECT_EQ(s.Blocker().value_or(""),
-            "the outcome of step 0 from the owners predictor {1} of region 0");
+            "the outcome of step 40 from the owners predictor {1} of region 0");
   EXPECT_THROW(s.AddTransition(7, run_.steps[7].sm, run_.steps[7].s_next), std::invalid_argument);
   s.AddOutcome(50, 3, false);
   EXPECT_THROW(s.AddOutcome(50, 4, false), std::invalid_argument);  // a copy that differs
