@@ -409,7 +409,7 @@ TEST_F(ShardTest, ALeafOfUnknownSizeIsWaitedForAtEachStep) {
 
 // Hand-worked: the right child goes to the instance that keeps the fewest
 // exemplars now, the steps learnt in its leaves since they were made counted.
-TEST(OwnershipTest, TheRightChildGoesToTheInstanceThatKeepsTheFewestExemplarsNow) {
+TEST(ShardOwnershipTest, TheRightChildGoesToTheInstanceThatKeepsTheFewestExemplarsNow) {
   Ownership o(2, 1);
   for (std::uint64_t t = 0; t < 9; ++t) o.Count(t, 0);
   const SplitEvent first{9, 0, 1, 2, 0, 0.5, 6, 4};  // 9 exemplars before step 9, 10 with it
