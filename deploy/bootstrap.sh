@@ -6,6 +6,8 @@
 #   deploy/bootstrap.sh test    install what is missing, build, run every test
 #                               (plus once more under AddressSanitizer and UBSan)
 #   deploy/bootstrap.sh bench   install, build (Release) and run the benchmarks
+#   deploy/bootstrap.sh release install and build the Release tree (build-release)
+#                               that deploy/bench-all runs: iac_bench and the programs
 #   deploy/bootstrap.sh format  format the tree with clang-format-14 (test checks it)
 #   deploy/bootstrap.sh build   install and build only
 #   deploy/bootstrap.sh experiment toy-room|playground|study [--quick]
@@ -43,15 +45,15 @@ ccache_args() {
   CCACHE=(-DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache)
 }
 
-# build DIR [--target T] [cmake args...]
+# build DIR [--target T]... [cmake args...]
 build() {
   local dir=$1
   shift
   local target=()
-  if [[ "${1:-}" == --target ]]; then
-    target=(--target "$2")
+  while [[ "${1:-}" == --target ]]; do
+    target+=(--target "$2")
     shift 2
-  fi
+  done
   ccache_args  # after install_deps, which installs it
   if [[ ! -f "$dir/build.ninja" ]]; then
     cmake -S . -B "$dir" -G Ninja "${CCACHE[@]}" "$@"
@@ -113,16 +115,24 @@ PY
     install_deps
     git ls-files '*.cc' '*.h' '*.proto' | xargs clang-format-14 -i
     ;;
+  release)
+    install_deps
+    t=()
+    for x in iac_bench iac-run iac-tool iac-recorder iac-world-bridge iac-predictor iac-assessor iac-selector; do
+      t+=(--target "$x")
+    done
+    build build-release "${t[@]}" -DCMAKE_BUILD_TYPE=Release
+    ;;
   bench)
     install_deps
     build build-release --target iac_bench -DCMAKE_BUILD_TYPE=Release
     ./build-release/tests/bench/iac_bench --benchmark_counters_tabular=true "$@"
     ;;
   -h|--help)
-    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
     ;;
   *)
-    echo "bootstrap.sh: error: unknown command '$cmd' (main, runner, test, bench, build, experiment or format; see --help)" >&2
+    echo "bootstrap.sh: error: unknown command '$cmd' (main, runner, test, bench, release, build, experiment or format; see --help)" >&2
     exit 2
     ;;
 esac

@@ -116,7 +116,7 @@ const bool kRegistered = [] {
           ->Unit(benchmark::kMicrosecond)
           ->Iterations(std::clamp<std::int64_t>(n / 50, 20, 20000))
           ->Repetitions(5)
-          ->ReportAggregatesOnly(true);
+          ->DisplayAggregatesOnly(true);
     }
   }
   return true;
@@ -159,7 +159,7 @@ BENCHMARK(BM_ChooseAction)
     ->ArgName("K")
     ->Unit(benchmark::kMicrosecond)
     ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->DisplayAggregatesOnly(true);
 
 void BM_ToyRoomRun(benchmark::State& state) {
   // A whole IAC run on the toy room with the paper's parameters (K = 100),
@@ -176,10 +176,11 @@ void BM_ToyRoomRun(benchmark::State& state) {
 BENCHMARK(BM_ToyRoomRun)
     ->Arg(5000)
     ->Arg(50000)
+    ->Arg(200000)
     ->ArgName("steps")
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(5)
-    ->ReportAggregatesOnly(true);
+    ->DisplayAggregatesOnly(true);
 
 }  // namespace
 }  // namespace iac

@@ -122,7 +122,7 @@ check 2 "IAC_DOMAIN=x iac-tool info MISSING" env IAC_DOMAIN=x "$tool" info "$wor
   stderr_has "iac-tool info" "none.mcap"
 
 # ---- scripts
-for s in stack-summary bench-stack bench-recorder bench-shards bench-failover bench-secure bench-soak experiment fuzz; do
+for s in stack-summary bench-all bench-report bench-stack bench-recorder bench-shards bench-failover bench-secure bench-soak experiment fuzz; do
   help "deploy/$s" "$ROOT/deploy/$s"
   bad_flag "$s" "deploy/$s" "$ROOT/deploy/$s"
 done
@@ -135,6 +135,12 @@ check 2 "deploy/stack-summary DIR (no summary.env)" "$ROOT/deploy/stack-summary"
 check 2 "deploy/stack-summary (no DIR)" "$ROOT/deploy/stack-summary"
 check 2 "deploy/bench-stack --steps x" "$ROOT/deploy/bench-stack" --steps x
 check 2 "deploy/bench-recorder --repeat" "$ROOT/deploy/bench-recorder" --repeat
+check 2 "deploy/bench-recorder --bin MISSING" "$ROOT/deploy/bench-recorder" --bin "$missing"
+check 2 "deploy/bench-all --skip nothing" "$ROOT/deploy/bench-all" --skip nothing &&
+  stderr_has bench-all "^bench-all: error: --skip takes"
+check 2 "deploy/bench-report (no OUT)" "$ROOT/deploy/bench-report"
+check 1 "deploy/bench-report EMPTY" "$ROOT/deploy/bench-report" "$work" &&
+  stderr_has bench-report "^bench-report: error: .*run.json"
 check 2 "deploy/bench-shards --predictors 0" "$ROOT/deploy/bench-shards" --predictors 0
 check 2 "deploy/bench-failover --kills x" "$ROOT/deploy/bench-failover" --kills x
 check 2 "deploy/bench-secure --steps x" "$ROOT/deploy/bench-secure" --steps x
