@@ -27,3 +27,7 @@ add_test(NAME deploy_runtime_packages
                  $<TARGET_FILE:iac-run>)
 set_tests_properties(deploy_container_check deploy_container_check_catches_mistakes
                      deploy_runtime_packages PROPERTIES TIMEOUT 60)
+# deploy/bench-report (docs/performance.md): each figure's median, range,
+# baseline and ratio on a hand-made bench-all folder; a missing output named.
+add_test(NAME deploy_bench_report COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/bench_report_test.py)
+set_tests_properties(deploy_bench_report PROPERTIES TIMEOUT 60)
