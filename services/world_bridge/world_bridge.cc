@@ -70,6 +70,8 @@ void WorldBridge::TakeStatus() {
     if (!StatusFromRun(status_reader_, info, m)) return;  // another run's, or a stranger's
     const dds::Role role = dds::RoleOf(m);
     peer_state_[role] = dds::StateOf(m);
+    if (role == dds::Role::kPredictor)
+      instance_state_[std::string(dds::View(m.service))] = dds::StateOf(m);
     auto [pid, fresh] = peer_pid_.try_emplace(std::string(dds::View(m.service)), m.pid);
     if (!fresh && pid->second != m.pid) {
       // E.g. a selector that was killed and started again: it resumes from
@@ -84,14 +86,25 @@ void WorldBridge::TakeStatus() {
   });
 }
 
+namespace {
+bool Started(dds::State s) {
+  return s == dds::State::kReady || s == dds::State::kRunning || s == dds::State::kDone;
+}
+}  // namespace
+
 bool WorldBridge::PeersReady() const {
   for (const dds::Role role : stack()) {
     if (role == dds::Role::kWorldBridge) continue;
     const auto it = peer_state_.find(role);
-    if (it == peer_state_.end()) return false;
-    const dds::State s = it->second;
-    if (s != dds::State::kReady && s != dds::State::kRunning && s != dds::State::kDone)
-      return false;
+    if (it == peer_state_.end() || !Started(it->second)) return false;
+  }
+  if (!InStack(dds::Role::kPredictor) || opts_.predictors < 2) return true;
+  // Every instance of the set, not only the first heard: one that starts
+  // learning before another's readers match it would leave that one without
+  // its errors (docs/distribution.md).
+  for (std::uint32_t k = 1; k <= opts_.predictors; ++k) {
+    const auto it = instance_state_.find(std::string(dds::kPredictor) + "-" + std::to_string(k));
+    if (it == instance_state_.end() || !Started(it->second)) return false;
   }
   return true;
 }

@@ -80,8 +80,9 @@ class WorldBridge final : public dds::Service {
   dds::Reader<iac_msgs_MotorCommand> command_reader_;
   dds::Reader<iac_msgs_ServiceStatus> status_reader_;
 
-  std::map<dds::Role, dds::State> peer_state_;    // role -> its latest state
-  std::map<std::string, std::int32_t> peer_pid_;  // service name -> its process id
+  std::map<dds::Role, dds::State> peer_state_;        // role -> its latest state
+  std::map<std::string, dds::State> instance_state_;  // "predictor-K" -> its latest state
+  std::map<std::string, std::int32_t> peer_pid_;      // service name -> its process id
   bool started_ = false;
   std::chrono::steady_clock::time_point run_start_{};
   std::uint64_t t_ = 0;
