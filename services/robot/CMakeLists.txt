@@ -46,6 +46,7 @@ target_sources(iac_robot PUBLIC FILE_SET HEADERS BASE_DIRS ${PROJECT_SOURCE_DIR}
         ${PROJECT_SOURCE_DIR}/common/iac/params.h
         ${PROJECT_SOURCE_DIR}/common/iac/rng.h
         ${PROJECT_SOURCE_DIR}/common/iac/spec.h
+        ${PROJECT_SOURCE_DIR}/common/worlds/door_room.h
         ${PROJECT_SOURCE_DIR}/common/worlds/playground.h
         ${PROJECT_SOURCE_DIR}/common/worlds/toy_room.h
         ${PROJECT_SOURCE_DIR}/common/worlds/world.h)
