@@ -16,7 +16,9 @@ ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 source "$ROOT/tests/integration/equal_to_iac_run.sh"
 STACK=("$ROOT/deploy/iac-stack")
 work=$(mktemp -d)
-domain=$((60 + $$ % 40))
+# shellcheck source=test_domain.sh
+source "$ROOT/tests/integration/test_domain.sh"
+claim_domain 60 40
 export IAC_BUILD_DIR=$BUILD
 trap '"${STACK[@]}" down --out "$work/stack" --grace 2 >/dev/null 2>&1; [[ -n "${KEEP:-}" ]] || rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/predictor-*.log; exit 1; }

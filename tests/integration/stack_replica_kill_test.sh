@@ -13,7 +13,9 @@ source "$ROOT/tests/integration/equal_to_iac_run.sh"
 # The stack's Foxglove bridge on a port of its own (tests run in parallel).
 export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 work=$(mktemp -d)
-domain=$((60 + $$ % 40))
+# shellcheck source=test_domain.sh
+source "$ROOT/tests/integration/test_domain.sh"
+claim_domain 60 40
 trap 'IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" down --out "$work/stack" --grace 2 >/dev/null 2>&1; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; tail -n 20 "$work/run.log"; exit 1; }
 

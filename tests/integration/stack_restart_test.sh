@@ -21,7 +21,9 @@ source "$ROOT/tests/integration/equal_to_iac_run.sh"
 export IAC_BRIDGE_PORT=$("$ROOT/tests/free-port")
 STACK=("$ROOT/deploy/iac-stack")
 work=$(mktemp -d)
-domain=$((20 + $$ % 40))
+# shellcheck source=test_domain.sh
+source "$ROOT/tests/integration/test_domain.sh"
+claim_domain 20 40
 export IAC_BUILD_DIR=$BUILD
 trap '"${STACK[@]}" down --out "$work/stack" --grace 2 >/dev/null 2>&1; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/*.log; exit 1; }
