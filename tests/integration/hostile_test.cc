@@ -129,7 +129,14 @@ TEST_F(StackTest, ForeignCommandsAndTransitionsOnEveryStepChangeNothing) {
   const CapturedRun ref = RunInProcess(config_);
   stack_ = std::make_unique<Stack>(dir_, config_, domain_);
   stack_->StartAll(0.5);
-  // The stack's services hold their slots before the hostile's writers appear.
+  // The stack's services hold their slots before the hostile's writers
+  // appear: the first participant seen in a role holds it (common/dds/pins.h),
+  // so the hostile comes once every service has seen every other, when the
+  // world bridge starts the run.
+  const std::regex started("every service of the stack is ready");
+  ASSERT_TRUE(WaitUntil(60s, [&] {
+    return CountLines(stack_->at("world_bridge").log(), started) > 0;
+  })) << "the run did not start";
   Hostile hostile(domain_, config_.run_id);
   std::uint64_t raced = 0;
   WaitUntil(60s, [&] {
