@@ -23,10 +23,11 @@ HERE=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 ROOT=$(cd "$HERE/../.." && pwd)
 TOOL=$BUILD/services/iac-tool
 export CYCLONEDDS_URI=file://$ROOT/deploy/cyclonedds-loopback.xml IAC_BUILD_DIR=$BUILD
-# Fewer steps in a sanitizer build (Debug, ASan: every tool ten times slower);
-# its stack is slower too, so the run still outlasts list and hz.
+# Fewer steps in a sanitizer build (ASan at -O1: every tool some three times
+# slower); its stack runs at some 4,000 steps/s, so 10,000 steps still
+# outlast list and hz's two windows (5,000 did not: the second was empty).
 STEPS=15000
-grep -q '^IAC_SANITIZE:STRING=.' "$BUILD/CMakeCache.txt" 2>/dev/null && STEPS=5000
+grep -q '^IAC_SANITIZE:STRING=.' "$BUILD/CMakeCache.txt" 2>/dev/null && STEPS=10000
 STEPS=${IAC_TEST_STEPS:-$STEPS}
 FAILS=0
 fail() { echo "FAIL: $*"; FAILS=$((FAILS + 1)); }
