@@ -23,7 +23,10 @@ export IAC_BUILD_DIR=$BUILD
 trap '"${STACK[@]}" down --out "$work/stack" --grace 2 >/dev/null 2>&1; [[ -n "${KEEP:-}" ]] || rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/predictor-*.log; exit 1; }
 rc_of() { cat "$work/stack/rc/$1" 2>/dev/null; }
-steps=20000
+# Long enough that the join (some 3 s from `add`), the kill and the leave all
+# come mid-run at the lockstep rate of a quiet machine (some 6,000 steps/s):
+# with 20,000 the joiner was once killed after the run had ended.
+steps=40000
 "${STACK[@]}" up --predictors 2 --replicas "$R" --domain "$domain" --set steps=$steps \
   --set regions.split_threshold=100 --out "$work/stack" --no-dashboard --no-bridge >"$work/up.log" 2>&1 ||
   { cat "$work/up.log"; fail "the stack did not come up"; }
