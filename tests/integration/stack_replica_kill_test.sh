@@ -20,7 +20,7 @@ trap 'IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" down --out "$work/stack" --g
 fail() { echo "FAIL: $*"; tail -n 20 "$work/run.log"; exit 1; }
 
 IAC_BUILD_DIR=$BUILD "$ROOT/deploy/iac-stack" run --predictors 3 --replicas 2 --domain "$domain" \
-  --set steps=8000 --set regions.split_threshold=100 --out "$work/stack" --no-dashboard --no-bridge >"$work/run.log" 2>&1 &
+  --set steps=30000 --set regions.split_threshold=100 --out "$work/stack" --no-dashboard --no-bridge >"$work/run.log" 2>&1 &
 launcher=$!
 for _ in $(seq 1 300); do grep -q "every service came up" "$work/run.log" && break; sleep 0.1; done
 grep -q "every service came up" "$work/run.log" || fail "the stack did not come up"
@@ -34,4 +34,4 @@ for _ in $(seq 1 600); do kill -0 "$launcher" 2>/dev/null || break; sleep 0.1; d
 wait "$launcher" || fail "iac-stack run exited with $?"
 grep -q "predictor-1 ended during the run.*live on" "$work/run.log" || fail "the launcher did not say predictor-1 was lost"
 expect_equal_to_iac_run "$BUILD" "$work/stack" "$work"
-echo "ok: 8000 steps with predictor-1 killed equal iac-run ($(wc -l <"$work/ref/splits.csv") split lines)"
+echo "ok: 30000 steps with predictor-1 killed equal iac-run ($(wc -l <"$work/ref/splits.csv") split lines)"

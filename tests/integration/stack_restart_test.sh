@@ -28,7 +28,7 @@ export IAC_BUILD_DIR=$BUILD
 trap '"${STACK[@]}" down --out "$work/stack" --grace 2 >/dev/null 2>&1; rm -rf "$work"' EXIT
 fail() { echo "FAIL: $*"; tail -n 12 "$work"/stack/logs/*.log; exit 1; }
 rc_of() { cat "$work/stack/rc/$1" 2>/dev/null; }
-steps=15000
+steps=40000
 kills=("$MODE")
 services=(world_bridge predictor assessor selector recorder)
 up_args=()
