@@ -15,27 +15,10 @@
 #include "common/config/config.h"
 #include "common/iac/rng.h"
 #include "common/runner/runner.h"
+#include "tests/unit/run_transitions.h"
 
 namespace iac {
 namespace {
-
-struct Exemplar {
-  std::vector<float> sm, s_next;
-};
-
-// The transitions of an in-process IAC run of the toy room.
-class Recorder final : public TraceSink {
- public:
-  void OnStep(const StepRow& r) override {
-    Exemplar x;
-    x.sm.assign(r.m.begin(), r.m.end());
-    x.sm.insert(x.sm.end(), r.s.begin(), r.s.end());
-    x.s_next.assign(r.s_next.begin(), r.s_next.end());
-    steps.push_back(std::move(x));
-  }
-  void OnSplit(const SplitEvent&) override {}
-  std::vector<Exemplar> steps;
-};
 
 Experiment Config(std::size_t steps) {
   Experiment e;
@@ -275,7 +258,7 @@ class ShardTest : public ::testing::Test {
     EXPECT_GT(splits, 20u);
   }
   Experiment config_;
-  Recorder run_;
+  RunTransitions run_;
   WorldSpec spec_;
   Oracle oracle_;
 };

@@ -17,6 +17,7 @@
 #include "common/iac/rng.h"
 #include "common/runner/runner.h"
 #include "common/snapshot/writer.h"
+#include "tests/unit/run_transitions.h"
 
 namespace iac {
 namespace {
@@ -24,23 +25,6 @@ namespace {
 namespace fs = std::filesystem;
 using snapshot::PredictorSnapshot;
 using snapshot::SnapshotError;
-
-struct Exemplar {
-  std::vector<float> sm, s_next;
-};
-
-class Transitions final : public TraceSink {
- public:
-  void OnStep(const StepRow& r) override {
-    Exemplar x;
-    x.sm.assign(r.m.begin(), r.m.end());
-    x.sm.insert(x.sm.end(), r.s.begin(), r.s.end());
-    x.s_next.assign(r.s_next.begin(), r.s_next.end());
-    steps.push_back(std::move(x));
-  }
-  void OnSplit(const SplitEvent&) override {}
-  std::vector<Exemplar> steps;
-};
 
 void ExpectSame(const LearnResult& a, const LearnResult& b, std::size_t t) {
   ASSERT_EQ(a.region, b.region) << "step " << t;
@@ -85,7 +69,7 @@ class SnapshotTest : public ::testing::TestWithParam<bool> {  // expert.monolith
     return s;
   }
   Experiment config_;
-  Transitions run_;
+  RunTransitions run_;
   WorldSpec spec_;
 };
 
